@@ -1,0 +1,8 @@
+//! # gpmds — Gaussian Process Modulated Dynamical Systems
+//!
+//! (crate docs are written in full with the model; see README.md meanwhile)
+
+pub mod dynamics;
+pub mod error;
+
+pub use error::{Error, Result};

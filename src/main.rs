@@ -1,0 +1,2 @@
+//! Native and web entry points of the gpmds app.
+fn main() {}
