@@ -6,3 +6,7 @@ pub mod dynamics;
 pub mod error;
 
 pub use error::{Error, Result};
+pub mod cholesky;
+pub mod gp;
+pub mod kernel;
+pub mod spatial;

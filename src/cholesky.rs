@@ -1,0 +1,295 @@
+//! A lower-triangular Cholesky factor `L` (with `L L^T = K`) that grows and shrinks one row at a time.
+//!
+//! Storage is packed row-major: row `i` holds `L[i][0..=i]` contiguously, so appending a row is a `Vec`
+//! push and both triangular solves stream through memory in order.
+
+use crate::error::{Error, Result};
+
+/// Packed lower-triangular factor of an `n x n` symmetric positive definite matrix.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct IncrementalCholesky {
+    n: usize,
+    packed: Vec<f64>,
+}
+
+/// Offset of row `i` in packed storage.
+#[inline]
+fn row_start(i: usize) -> usize {
+    i * (i + 1) / 2
+}
+
+/// Four-accumulator dot product (lets the compiler vectorise without reassociation licence).
+#[inline]
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut acc = [0.0f64; 4];
+    let chunks = n / 4;
+    for c in 0..chunks {
+        let i = 4 * c;
+        acc[0] += a[i] * b[i];
+        acc[1] += a[i + 1] * b[i + 1];
+        acc[2] += a[i + 2] * b[i + 2];
+        acc[3] += a[i + 3] * b[i + 3];
+    }
+    let mut tail = 0.0;
+    for i in 4 * chunks..n {
+        tail += a[i] * b[i];
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+}
+
+impl IncrementalCholesky {
+    /// The empty factor (n = 0).
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Factors a dense symmetric matrix given row-major (`n*n` entries) from scratch. O(n^3 / 3).
+    /// Errors with [`Error::NotPositiveDefinite`] if a pivot is not positive.
+    pub fn from_dense(n: usize, k: &[f64]) -> Result<Self> {
+        let mut chol = Self::new();
+        for i in 0..n {
+            chol.push_row(&k[i * n..i * n + i], k[i * n + i], &mut vec![0.0; i], 0.0)?;
+        }
+        Ok(chol)
+    }
+
+    /// Dimension `n`.
+    pub fn len(&self) -> usize {
+        self.n
+    }
+
+    /// True when `n = 0`.
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    /// Row `i` of `L`: the entries `L[i][0..=i]`.
+    #[inline]
+    pub fn row(&self, i: usize) -> &[f64] {
+        &self.packed[row_start(i)..row_start(i + 1)]
+    }
+
+    /// `L[i][i]`.
+    #[inline]
+    pub fn diag(&self, i: usize) -> f64 {
+        self.packed[row_start(i) + i]
+    }
+
+    /// `log det(L L^T) = 2 sum_i ln L_ii`. O(n).
+    pub fn log_det(&self) -> f64 {
+        2.0 * (0..self.n).map(|i| self.diag(i).ln()).sum::<f64>()
+    }
+
+    /// Appends the row/column `(a, c)` of the bordered matrix `[[K, a], [a^T, c]]`.
+    ///
+    /// Computes `l = L^{-1} a` (into `l_out`, length n) and the pivot `d = sqrt(c - l.l)`, then stores
+    /// `[l^T, d]` as the new last row. O(n^2).
+    ///
+    /// `pivot_floor` is a known lower bound on `c - l.l` in exact arithmetic (0 if none): a computed value
+    /// in `(floor / 2, floor)` is rounding and is lifted to `floor`; one at or below `floor / 2` (or `<= 0`)
+    /// is an [`Error::NotPositiveDefinite`], and then nothing changes.
+    pub fn push_row(&mut self, a: &[f64], c: f64, l_out: &mut [f64], pivot_floor: f64) -> Result<()> {
+        let n = self.n;
+        l_out[..n].copy_from_slice(&a[..n]);
+        self.forward_solve(&mut l_out[..n]);
+        let pivot_sq = c - dot(&l_out[..n], &l_out[..n]);
+        if !(pivot_sq > 0.0 && pivot_sq > 0.5 * pivot_floor && pivot_sq.is_finite()) {
+            return Err(Error::NotPositiveDefinite { row: n, pivot: pivot_sq });
+        }
+        let pivot_sq = pivot_sq.max(pivot_floor);
+        self.packed.reserve(n + 1);
+        self.packed.extend_from_slice(&l_out[..n]);
+        self.packed.push(pivot_sq.sqrt());
+        self.n += 1;
+        Ok(())
+    }
+
+    /// Solves `L x = b` in place (forward substitution, one pass over `L`). O(n^2).
+    pub fn forward_solve(&self, b: &mut [f64]) {
+        for i in 0..self.n {
+            let row = self.row(i);
+            let s = dot(&row[..i], &b[..i]);
+            b[i] = (b[i] - s) / row[i];
+        }
+    }
+
+    /// Solves `L^T X = B` in place for `B` with `cols` columns stored row-major (`n * cols` entries),
+    /// by column-oriented back substitution: row `i` of `L` is read once, contiguously. O(n^2 cols).
+    pub fn back_solve_multi(&self, b: &mut [f64], cols: usize) {
+        for i in (0..self.n).rev() {
+            let row = self.row(i);
+            let d = row[i];
+            for c in 0..cols {
+                b[i * cols + c] /= d;
+            }
+            for (j, &lij) in row[..i].iter().enumerate() {
+                for c in 0..cols {
+                    b[j * cols + c] -= lij * b[i * cols + c];
+                }
+            }
+        }
+    }
+
+    /// Solves `L X = B` in place for row-major `B` with `cols` columns, rows `from..n` only, assuming
+    /// rows `0..from` of `X` are already solved. O((n - from) n cols).
+    pub fn forward_solve_multi_from(&self, b: &mut [f64], cols: usize, from: usize) {
+        for i in from..self.n {
+            let row = self.row(i);
+            for c in 0..cols {
+                let mut s = 0.0;
+                for (j, &lij) in row[..i].iter().enumerate() {
+                    s += lij * b[j * cols + c];
+                }
+                b[i * cols + c] = (b[i * cols + c] - s) / row[i];
+            }
+        }
+    }
+
+    /// Drops the last rows so that `n = new_len`; exact (the factor of a leading principal block is the
+    /// leading block of the factor). O(1).
+    pub fn truncate(&mut self, new_len: usize) {
+        if new_len < self.n {
+            self.n = new_len;
+            self.packed.truncate(row_start(new_len));
+        }
+    }
+
+    /// Removes row and column `j` of `K`, updating the factor in O((n - j)^2 + n).
+    ///
+    /// With `L = [[A, 0, 0], [a^T, d, 0], [B, b, C]]`, the new factor is `[[A, 0], [B, C']]` where
+    /// `C' C'^T = C C^T + b b^T`, a rank-one Cholesky update done with Givens-like rotations.
+    pub fn remove(&mut self, j: usize) -> Result<()> {
+        let n = self.n;
+        if j >= n {
+            return Err(Error::IndexOutOfBounds { index: j, len: n });
+        }
+        let mut x: Vec<f64> = (j + 1..n).map(|i| self.row(i)[j]).collect();
+        let mut packed = Vec::with_capacity(row_start(n - 1));
+        packed.extend_from_slice(&self.packed[..row_start(j)]);
+        for i in j + 1..n {
+            let row = self.row(i);
+            packed.extend_from_slice(&row[..j]);
+            packed.extend_from_slice(&row[j + 1..]);
+        }
+        // Rank-one update of the trailing block, whose rows/cols now start at j.
+        let m = n - 1;
+        for k in j..m {
+            let xk = x[k - j];
+            let kk = row_start(k) + k;
+            let lkk = packed[kk];
+            let r = lkk.hypot(xk);
+            let (c, s) = (r / lkk, xk / lkk);
+            packed[kk] = r;
+            for i in k + 1..m {
+                let ik = row_start(i) + k;
+                let lik = (packed[ik] + s * x[i - j]) / c;
+                packed[ik] = lik;
+                x[i - j] = c * x[i - j] - s * lik;
+            }
+        }
+        self.packed = packed;
+        self.n = m;
+        Ok(())
+    }
+
+    /// Dense row-major `L` (for tests and diagnostics). O(n^2).
+    pub fn to_dense(&self) -> Vec<f64> {
+        let n = self.n;
+        let mut out = vec![0.0; n * n];
+        for i in 0..n {
+            out[i * n..i * n + i + 1].copy_from_slice(self.row(i));
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// Random SPD matrix B B^T + n I, row-major.
+    fn spd(n: usize, seed: &[f64]) -> Vec<f64> {
+        let b: Vec<f64> =
+            (0..n * n).map(|i| seed[i % seed.len()] * ((i * 7 + 3) % 11) as f64 / 11.0).collect();
+        let mut k = vec![0.0; n * n];
+        for i in 0..n {
+            for j in 0..n {
+                k[i * n + j] = (0..n).map(|t| b[i * n + t] * b[j * n + t]).sum::<f64>();
+            }
+            k[i * n + i] += n as f64;
+        }
+        k
+    }
+
+    fn reconstruct(chol: &IncrementalCholesky) -> Vec<f64> {
+        let n = chol.len();
+        let l = chol.to_dense();
+        let mut k = vec![0.0; n * n];
+        for i in 0..n {
+            for j in 0..n {
+                k[i * n + j] = (0..n).map(|t| l[i * n + t] * l[j * n + t]).sum();
+            }
+        }
+        k
+    }
+
+    fn remove_row_col(k: &[f64], n: usize, j: usize) -> Vec<f64> {
+        let mut out = Vec::with_capacity((n - 1) * (n - 1));
+        for r in (0..n).filter(|&r| r != j) {
+            for c in (0..n).filter(|&c| c != j) {
+                out.push(k[r * n + c]);
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn non_positive_pivot_is_an_error_and_changes_nothing() {
+        let mut chol = IncrementalCholesky::from_dense(1, &[4.0]).unwrap();
+        let before = chol.clone();
+        let err = chol.push_row(&[2.0], 1.0, &mut [0.0], 0.0).unwrap_err();
+        assert!(matches!(err, Error::NotPositiveDefinite { row: 1, .. }));
+        assert_eq!(chol, before);
+        assert!(chol.remove(3).is_err());
+    }
+
+    proptest! {
+        #[test]
+        fn factor_solves_and_removals_match_a_fresh_factor(
+            seed in prop::collection::vec(-1.0f64..1.0, 5..20),
+            n in 2usize..12,
+            removals in prop::collection::vec(0usize..100, 1..4),
+        ) {
+            let mut k = spd(n, &seed);
+            let mut chol = IncrementalCholesky::from_dense(n, &k).unwrap();
+            let rebuilt = reconstruct(&chol);
+            for (a, b) in rebuilt.iter().zip(&k) {
+                prop_assert!((a - b).abs() < 1e-9 * (1.0 + b.abs()));
+            }
+            // Solves: L L^T x = b.
+            let rhs: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
+            let mut x = rhs.clone();
+            chol.forward_solve(&mut x);
+            chol.back_solve_multi(&mut x, 1);
+            for i in 0..n {
+                let kx: f64 = (0..n).map(|j| k[i * n + j] * x[j]).sum();
+                prop_assert!((kx - rhs[i]).abs() < 1e-9);
+            }
+            let mut size = n;
+            for r in removals {
+                if size <= 1 { break; }
+                let j = r % size;
+                chol.remove(j).unwrap();
+                k = remove_row_col(&k, size, j);
+                size -= 1;
+                let fresh = IncrementalCholesky::from_dense(size, &k).unwrap();
+                for (a, b) in chol.to_dense().iter().zip(&fresh.to_dense()) {
+                    prop_assert!((a - b).abs() < 1e-9, "{a} vs {b}");
+                }
+            }
+        }
+    }
+}

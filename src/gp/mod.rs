@@ -1,0 +1,389 @@
+//! Incremental Gaussian Process regression with a shared squared-exponential kernel.
+//!
+//! Model: `P` independent outputs over `D`-dimensional inputs, zero prior mean,
+//! `k(x, x') = sigma_f^2 exp(-|x - x'|^2 / (2 l^2))`, observation noise variance `sigma_n^2`.
+//! With `K = k(X, X) + sigma_n^2 I = L L^T`, the process keeps
+//!
+//! * `Z = L^{-1} [Y | 1]` and the weights `W = L^{-T} Z = K^{-1} [Y | 1]`, so that
+//! * the posterior mean is `mu(x) = k(x, X)^T W[:, ..P]`, the influence `a(x)^T 1 = k(x, X)^T W[:, P]`
+//!   (the GP mean of all-ones targets: about 1 inside the data, 0 far away), and the latent variance
+//!   `sigma^2(x) = sigma_f^2 - |L^{-1} k(x, X)|^2`.
+//!
+//! Adding a sample appends one row to `L` and `Z` and re-solves `W` (O(M^2 (P + 2)), never a refactor);
+//! removing one is a rank-one downdate (O(M^2 P)). Because `W` is always recomputed from `(L, Z)`,
+//! truncating the last samples restores the earlier state bit for bit.
+
+mod fit;
+mod grid;
+mod likelihood;
+
+pub use fit::{FitParams, FitReport, HyperparameterFit};
+pub use grid::GridMeans;
+
+use serde::{Deserialize, Serialize};
+
+use crate::cholesky::{IncrementalCholesky, dot};
+use crate::error::{Error, Result, ensure_finite, ensure_len};
+use crate::kernel::SquaredExponential;
+use crate::spatial::CellIndex;
+
+/// The smallest allowed `noise_std / signal_std`. It bounds `cond(K) <= 1 + M * 1e8`, which keeps the
+/// incremental factor accurate (and the pivots positive) even for exact duplicate inputs.
+pub const MIN_NOISE_RATIO: f64 = 1e-4;
+
+/// Default relative kernel cut-off of the fast mean path, see [`GaussianProcess::set_cutoff`].
+pub const DEFAULT_CUTOFF: f64 = 1e-8;
+
+/// Kernel hyperparameters: length scale `l`, signal std `sigma_f`, noise std `sigma_n`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct GpParams {
+    /// Length scale `l` of the squared-exponential kernel.
+    pub length_scale: f64,
+    /// Signal standard deviation `sigma_f` (the prior std of each output).
+    pub signal_std: f64,
+    /// Observation noise standard deviation `sigma_n`.
+    pub noise_std: f64,
+}
+
+impl Default for GpParams {
+    fn default() -> Self {
+        Self { length_scale: 0.1, signal_std: 1.0, noise_std: 0.01 }
+    }
+}
+
+impl GpParams {
+    /// Validates: all finite, `1e-6 <= l <= 1e6`, `1e-6 <= sigma_f <= 1e6`, and
+    /// `MIN_NOISE_RATIO * sigma_f <= sigma_n <= 1e6`. Returns the same parameters when valid.
+    pub fn check(self) -> Result<Self> {
+        let in_range = |what, v: f64, lo: f64, hi: f64, allowed| {
+            if v.is_finite() && v >= lo && v <= hi {
+                Ok(())
+            } else {
+                Err(Error::OutOfRange { what, value: v, allowed })
+            }
+        };
+        in_range("length_scale", self.length_scale, 1e-6, 1e6, "1e-6 <= l <= 1e6")?;
+        in_range("signal_std", self.signal_std, 1e-6, 1e6, "1e-6 <= sigma_f <= 1e6")?;
+        in_range(
+            "noise_std",
+            self.noise_std,
+            MIN_NOISE_RATIO * self.signal_std,
+            1e6,
+            "1e-4 * sigma_f <= sigma_n <= 1e6",
+        )?;
+        Ok(self)
+    }
+
+    pub(crate) fn kernel(&self) -> SquaredExponential {
+        SquaredExponential { length_scale: self.length_scale, signal_var: self.signal_std * self.signal_std }
+    }
+
+    pub(crate) fn noise_var(&self) -> f64 {
+        self.noise_std * self.noise_std
+    }
+}
+
+/// Posterior at one input: mean of each output and the latent (noise-free) variance shared by all.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Prediction {
+    /// Posterior mean, one entry per output.
+    pub mean: Vec<f64>,
+    /// Posterior variance of the latent function, `sigma_f^2 - k^T K^{-1} k >= 0`.
+    pub variance: f64,
+}
+
+/// An incrementally updated GP. See the module docs for the maintained identities.
+///
+/// ```
+/// use gpmds::gp::{GaussianProcess, GpParams};
+/// let params = GpParams { length_scale: 0.5, signal_std: 1.0, noise_std: 0.01 };
+/// let mut gp = GaussianProcess::new(2, 1, params).unwrap();
+/// gp.add_sample(&[0.0, 0.0], &[1.0]).unwrap();
+/// gp.add_sample(&[1.0, 0.0], &[-1.0]).unwrap();
+/// let p = gp.predict(&[0.0, 0.0]).unwrap();
+/// assert!((p.mean[0] - 1.0).abs() < 0.01 && p.variance < 1e-3);
+/// let far = gp.predict(&[9.0, 9.0]).unwrap();
+/// assert!(far.mean[0].abs() < 1e-12 && (far.variance - 1.0).abs() < 1e-12);
+/// ```
+#[derive(Debug, Clone)]
+pub struct GaussianProcess {
+    input_dim: usize,
+    output_dim: usize,
+    params: GpParams,
+    kernel: SquaredExponential,
+    /// Row-major M x D.
+    inputs: Vec<f64>,
+    /// Row-major M x P.
+    targets: Vec<f64>,
+    chol: IncrementalCholesky,
+    /// Row-major M x (P + 1): `L^{-1} [Y | 1]`.
+    z: Vec<f64>,
+    /// Row-major M x (P + 1): `K^{-1} [Y | 1]`.
+    weights: Vec<f64>,
+    cutoff: f64,
+    index: CellIndex,
+    scratch: Vec<f64>,
+}
+
+impl GaussianProcess {
+    /// An empty GP with `input_dim` inputs and `output_dim` outputs (both >= 1). Params are checked.
+    pub fn new(input_dim: usize, output_dim: usize, params: GpParams) -> Result<Self> {
+        if input_dim == 0 || output_dim == 0 {
+            return Err(Error::TooFewPoints { what: "GP input/output dimension", needed: 1, got: 0 });
+        }
+        let params = params.check()?;
+        let kernel = params.kernel();
+        Ok(Self {
+            input_dim,
+            output_dim,
+            params,
+            kernel,
+            inputs: Vec::new(),
+            targets: Vec::new(),
+            chol: IncrementalCholesky::new(),
+            z: Vec::new(),
+            weights: Vec::new(),
+            cutoff: DEFAULT_CUTOFF,
+            index: CellIndex::new(input_dim, kernel.cutoff_radius(DEFAULT_CUTOFF)),
+            scratch: Vec::new(),
+        })
+    }
+
+    /// Number of training samples M.
+    pub fn len(&self) -> usize {
+        self.chol.len()
+    }
+
+    /// True when there are no training samples.
+    pub fn is_empty(&self) -> bool {
+        self.chol.is_empty()
+    }
+
+    /// Input dimension D.
+    pub fn input_dim(&self) -> usize {
+        self.input_dim
+    }
+
+    /// Output count P.
+    pub fn output_dim(&self) -> usize {
+        self.output_dim
+    }
+
+    /// Current hyperparameters.
+    pub fn params(&self) -> GpParams {
+        self.params
+    }
+
+    /// The kernel built from the current hyperparameters.
+    pub fn kernel(&self) -> SquaredExponential {
+        self.kernel
+    }
+
+    /// Training input `i` (length D).
+    pub fn input(&self, i: usize) -> &[f64] {
+        &self.inputs[i * self.input_dim..(i + 1) * self.input_dim]
+    }
+
+    /// Training target `i` (length P).
+    pub fn target(&self, i: usize) -> &[f64] {
+        &self.targets[i * self.output_dim..(i + 1) * self.output_dim]
+    }
+
+    /// All training inputs, row-major M x D.
+    pub fn inputs(&self) -> &[f64] {
+        &self.inputs
+    }
+
+    /// Weights `K^{-1} [Y | 1]`, row-major M x (P + 1).
+    pub fn weights(&self) -> &[f64] {
+        &self.weights
+    }
+
+    /// The Cholesky factor of `K = k(X, X) + sigma_n^2 I`.
+    pub fn factor(&self) -> &IncrementalCholesky {
+        &self.chol
+    }
+
+    fn cols(&self) -> usize {
+        self.output_dim + 1
+    }
+
+    fn check_input(&self, x: &[f64]) -> Result<()> {
+        ensure_len("GP input", x, self.input_dim)?;
+        ensure_finite("GP input", x)
+    }
+
+    /// Adds one sample `(x, y)`. O(M^2 (P + 2)) time, amortised O(M) allocation; never refactors.
+    ///
+    /// Since `c - l^T l = sigma_n^2 + sigma^2(x) >= sigma_n^2` in exact arithmetic, a computed pivot a
+    /// little below `sigma_n^2` is rounding and is lifted to `sigma_n^2` (the documented jitter); one below
+    /// `sigma_n^2 / 2` means the factor has lost accuracy and is an [`Error::NotPositiveDefinite`].
+    /// On any error the GP is unchanged.
+    pub fn add_sample(&mut self, x: &[f64], y: &[f64]) -> Result<()> {
+        self.check_input(x)?;
+        ensure_len("GP target", y, self.output_dim)?;
+        ensure_finite("GP target", y)?;
+        let m = self.len();
+        let mut a = std::mem::take(&mut self.scratch);
+        a.clear();
+        a.extend(self.inputs.chunks_exact(self.input_dim).map(|xi| self.kernel.eval(x, xi)));
+        let noise_var = self.params.noise_var();
+        let c = self.kernel.signal_var + noise_var;
+        let mut l = vec![0.0; m];
+        let pushed = self.chol.push_row(&a, c, &mut l, noise_var);
+        self.scratch = a;
+        pushed?;
+        let d = self.chol.diag(m);
+        let cols = self.cols();
+        for col in 0..cols {
+            let rhs = if col < self.output_dim { y[col] } else { 1.0 };
+            let s: f64 = l.iter().enumerate().map(|(i, li)| li * self.z[i * cols + col]).sum();
+            self.z.push((rhs - s) / d);
+        }
+        self.inputs.extend_from_slice(x);
+        self.targets.extend_from_slice(y);
+        self.index.insert(m, x);
+        self.resolve_weights();
+        Ok(())
+    }
+
+    /// Removes sample `index`, downdating the factor. O(M^2 P).
+    pub fn remove_sample(&mut self, index: usize) -> Result<()> {
+        let m = self.len();
+        if index >= m {
+            return Err(Error::IndexOutOfBounds { index, len: m });
+        }
+        self.chol.remove(index)?;
+        let (d, p, cols) = (self.input_dim, self.output_dim, self.cols());
+        self.inputs.drain(index * d..(index + 1) * d);
+        self.targets.drain(index * p..(index + 1) * p);
+        self.z.truncate(index * cols);
+        for i in index..m - 1 {
+            self.z.extend_from_slice(&self.targets[i * p..(i + 1) * p]);
+            self.z.push(1.0);
+        }
+        self.chol.forward_solve_multi_from(&mut self.z, cols, index);
+        self.index.rebuild(&self.inputs, d);
+        self.resolve_weights();
+        Ok(())
+    }
+
+    /// Keeps only the first `len` samples. Exact: the state equals the one right after the `len`-th add.
+    /// O(M^2 P).
+    pub fn truncate(&mut self, len: usize) {
+        if len >= self.len() {
+            return;
+        }
+        self.chol.truncate(len);
+        self.inputs.truncate(len * self.input_dim);
+        self.targets.truncate(len * self.output_dim);
+        self.z.truncate(len * self.cols());
+        self.index.rebuild(&self.inputs, self.input_dim);
+        self.resolve_weights();
+    }
+
+    /// Removes every sample.
+    pub fn clear(&mut self) {
+        self.truncate(0);
+    }
+
+    /// Replaces the hyperparameters and refactors from scratch, O(M^3 / 3). On error (invalid params, or
+    /// a failed factorisation) the GP keeps its previous parameters and state.
+    pub fn set_params(&mut self, params: GpParams) -> Result<()> {
+        let params = params.check()?;
+        let mut fresh = GaussianProcess::new(self.input_dim, self.output_dim, params)?;
+        fresh.set_cutoff(self.cutoff)?;
+        for i in 0..self.len() {
+            fresh.add_sample(self.input(i), self.target(i))?;
+        }
+        *self = fresh;
+        Ok(())
+    }
+
+    /// Sets the relative kernel cut-off `eps` of the fast mean path (`0 < eps < 1`, default
+    /// [`DEFAULT_CUTOFF`]). Points farther than `l sqrt(2 ln(1/eps))` are skipped; the mean error is at
+    /// most [`GaussianProcess::cutoff_error_bound`]. O(M) to rebuild the spatial index.
+    pub fn set_cutoff(&mut self, eps: f64) -> Result<()> {
+        if !(eps > 0.0 && eps < 1.0) {
+            return Err(Error::OutOfRange { what: "cutoff", value: eps, allowed: "0 < eps < 1" });
+        }
+        self.cutoff = eps;
+        self.index = CellIndex::new(self.input_dim, self.kernel.cutoff_radius(eps));
+        self.index.rebuild(&self.inputs, self.input_dim);
+        Ok(())
+    }
+
+    /// The relative cut-off in use.
+    pub fn cutoff(&self) -> f64 {
+        self.cutoff
+    }
+
+    /// Upper bound on `|mu_fast(x) - mu(x)|` over all x and outputs (influence column included):
+    /// `eps sigma_f^2 max_c sum_i |W_ic|`. O(M P).
+    pub fn cutoff_error_bound(&self) -> f64 {
+        let cols = self.cols();
+        let worst = (0..cols)
+            .map(|c| self.weights.iter().skip(c).step_by(cols).map(|w| w.abs()).sum::<f64>())
+            .fold(0.0, f64::max);
+        self.cutoff * self.kernel.signal_var * worst
+    }
+
+    fn resolve_weights(&mut self) {
+        let cols = self.cols();
+        self.weights.clear();
+        self.weights.extend_from_slice(&self.z);
+        self.chol.back_solve_multi(&mut self.weights, cols);
+    }
+
+    /// Posterior mean and latent variance at `x`, exact (no cut-off). O(M^2 + M D).
+    pub fn predict(&self, x: &[f64]) -> Result<Prediction> {
+        self.check_input(x)?;
+        let cols = self.cols();
+        let mut k: Vec<f64> =
+            self.inputs.chunks_exact(self.input_dim).map(|xi| self.kernel.eval(x, xi)).collect();
+        let mean = (0..self.output_dim)
+            .map(|c| k.iter().enumerate().map(|(i, ki)| ki * self.weights[i * cols + c]).sum())
+            .collect();
+        self.chol.forward_solve(&mut k);
+        let variance = (self.kernel.signal_var - dot(&k, &k)).max(0.0);
+        Ok(Prediction { mean, variance })
+    }
+
+    /// Fast posterior mean into `mean` (length P), returning the influence `a(x)^T 1`. Uses the kernel
+    /// cut-off and the spatial index: O(neighbours * (D + P)), no allocation. Non-finite `x` yields zeros.
+    pub fn predict_mean_into(&self, x: &[f64], mean: &mut [f64]) -> Result<f64> {
+        ensure_len("GP input", x, self.input_dim)?;
+        ensure_len("GP mean output", mean, self.output_dim)?;
+        mean.fill(0.0);
+        let mut influence = 0.0;
+        let cols = self.cols();
+        let r2 = self.index.cell() * self.index.cell();
+        self.index.for_each_near(x, |i| {
+            let d2 = crate::kernel::sq_dist(x, self.input(i));
+            if d2 <= r2 {
+                let k = self.kernel.from_sq_dist(d2);
+                let w = &self.weights[i * cols..(i + 1) * cols];
+                for (m, wi) in mean.iter_mut().zip(w) {
+                    *m += k * wi;
+                }
+                influence += k * w[self.output_dim];
+            }
+        });
+        Ok(influence)
+    }
+
+    /// Exact predictions at many points (row-major N x D). O(N M^2).
+    pub fn predict_batch(&self, xs: &[f64]) -> Result<Vec<Prediction>> {
+        if xs.len() % self.input_dim != 0 {
+            return Err(Error::DimensionMismatch {
+                what: "GP batch input",
+                expected: xs.len().div_ceil(self.input_dim) * self.input_dim,
+                got: xs.len(),
+            });
+        }
+        xs.chunks_exact(self.input_dim).map(|x| self.predict(x)).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests;

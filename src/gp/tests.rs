@@ -1,0 +1,267 @@
+use nalgebra::{DMatrix, DVector};
+use proptest::prelude::*;
+
+use super::*;
+use crate::gp::likelihood::lml_with_gradient;
+
+fn params() -> GpParams {
+    GpParams { length_scale: 0.3, signal_std: 1.2, noise_std: 0.05 }
+}
+
+/// Dense `K = k(X, X) + sigma_n^2 I` (nalgebra), the naive reference.
+fn dense_k(gp: &GaussianProcess) -> DMatrix<f64> {
+    let m = gp.len();
+    let k = gp.kernel();
+    DMatrix::from_fn(m, m, |i, j| {
+        k.eval(gp.input(i), gp.input(j)) + if i == j { gp.params().noise_var() } else { 0.0 }
+    })
+}
+
+/// Naive O(M^3) posterior at x.
+fn naive_predict(gp: &GaussianProcess, x: &[f64]) -> (Vec<f64>, f64) {
+    let m = gp.len();
+    let kmat = dense_k(gp);
+    let kern = gp.kernel();
+    let kx = DVector::from_fn(m, |i, _| kern.eval(x, gp.input(i)));
+    let inv = kmat.try_inverse().unwrap();
+    let mean = (0..gp.output_dim())
+        .map(|c| {
+            let y = DVector::from_fn(m, |i, _| gp.target(i)[c]);
+            (kx.transpose() * &inv * y)[(0, 0)]
+        })
+        .collect();
+    let var = kern.signal_var - (kx.transpose() * &inv * &kx)[(0, 0)];
+    (mean, var)
+}
+
+fn assert_matches_batch(gp: &GaussianProcess) {
+    let m = gp.len();
+    if m == 0 {
+        return;
+    }
+    let kmat = dense_k(gp);
+    let fresh = kmat.clone().cholesky().unwrap();
+    let l = fresh.l();
+    let inc = gp.factor().to_dense();
+    for i in 0..m {
+        for j in 0..=i {
+            assert!(
+                (inc[i * m + j] - l[(i, j)]).abs() < 1e-9,
+                "L[{i}][{j}] {} vs {}",
+                inc[i * m + j],
+                l[(i, j)]
+            );
+        }
+    }
+    let cols = gp.output_dim() + 1;
+    let rhs = DMatrix::from_fn(m, cols, |i, c| if c < gp.output_dim() { gp.target(i)[c] } else { 1.0 });
+    let w = fresh.solve(&rhs);
+    for i in 0..m {
+        for c in 0..cols {
+            let got = gp.weights()[i * cols + c];
+            assert!(
+                (got - w[(i, c)]).abs() < 1e-9 * (1.0 + w[(i, c)].abs()),
+                "W[{i}][{c}] {got} vs {}",
+                w[(i, c)]
+            );
+        }
+    }
+}
+
+#[derive(Debug, Clone)]
+enum Op {
+    Add([f64; 2], [f64; 2]),
+    Remove(usize),
+}
+
+fn op() -> impl Strategy<Value = Op> {
+    prop_oneof![
+        4 => ((-1.0f64..1.0, -1.0f64..1.0), (-2.0f64..2.0, -1.0f64..1.0)).prop_map(|((a, b), (c, d))| Op::Add([a, b], [c, d])),
+        1 => (0usize..1000).prop_map(Op::Remove),
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    #[test]
+    fn incremental_equals_batch_after_random_adds_and_removes(ops in prop::collection::vec(op(), 1..40)) {
+        let mut gp = GaussianProcess::new(2, 2, params()).unwrap();
+        for op in ops {
+            match op {
+                Op::Add(x, y) => gp.add_sample(&x, &y).unwrap(),
+                Op::Remove(i) if !gp.is_empty() => gp.remove_sample(i % gp.len()).unwrap(),
+                Op::Remove(_) => {}
+            }
+            assert_matches_batch(&gp);
+        }
+    }
+
+    #[test]
+    fn prediction_equals_the_naive_dense_solve(
+        pts in prop::collection::vec(((-1.0f64..1.0, -1.0f64..1.0), -1.0f64..1.0), 1..30),
+        q in (-1.5f64..1.5, -1.5f64..1.5),
+    ) {
+        let mut gp = GaussianProcess::new(2, 1, params()).unwrap();
+        for ((a, b), y) in pts {
+            gp.add_sample(&[a, b], &[y]).unwrap();
+        }
+        let x = [q.0, q.1];
+        let p = gp.predict(&x).unwrap();
+        let (mean, var) = naive_predict(&gp, &x);
+        prop_assert!((p.mean[0] - mean[0]).abs() < 1e-9);
+        prop_assert!((p.variance - var.max(0.0)).abs() < 1e-9);
+        // Fast path within its bound.
+        let mut fast = [0.0];
+        gp.predict_mean_into(&x, &mut fast).unwrap();
+        prop_assert!((fast[0] - p.mean[0]).abs() <= gp.cutoff_error_bound() + 1e-12);
+    }
+}
+
+#[test]
+fn truncation_restores_the_earlier_state_bit_for_bit() {
+    let mut gp = GaussianProcess::new(2, 2, params()).unwrap();
+    for i in 0..20 {
+        let t = i as f64 * 0.1;
+        gp.add_sample(&[t.cos(), t.sin()], &[t, -t]).unwrap();
+    }
+    let snapshot = gp.clone();
+    for i in 0..7 {
+        gp.add_sample(&[0.1 * i as f64, 0.5], &[1.0, 2.0]).unwrap();
+    }
+    gp.truncate(20);
+    assert_eq!(gp.weights(), snapshot.weights());
+    assert_eq!(gp.factor(), snapshot.factor());
+    assert_eq!(gp.predict(&[0.2, 0.3]).unwrap(), snapshot.predict(&[0.2, 0.3]).unwrap());
+}
+
+#[test]
+fn exact_duplicates_with_tiny_noise_stay_finite() {
+    let p = GpParams { length_scale: 0.2, signal_std: 1.0, noise_std: MIN_NOISE_RATIO };
+    let mut gp = GaussianProcess::new(2, 1, p).unwrap();
+    for i in 0..200 {
+        gp.add_sample(&[0.3, 0.3], &[1.0 + 1e-3 * (i % 3) as f64]).unwrap();
+        gp.add_sample(&[0.3 + 1e-9, 0.3], &[1.0]).unwrap();
+    }
+    let pred = gp.predict(&[0.3, 0.3]).unwrap();
+    assert!(pred.mean[0].is_finite() && (pred.mean[0] - 1.001).abs() < 0.01, "{pred:?}");
+    assert!(pred.variance.is_finite() && pred.variance >= 0.0);
+    assert!(gp.log_marginal_likelihood().is_finite());
+}
+
+#[test]
+fn bad_inputs_are_typed_errors_that_change_nothing() {
+    let mut gp = GaussianProcess::new(2, 1, params()).unwrap();
+    gp.add_sample(&[0.0, 0.0], &[1.0]).unwrap();
+    let before = gp.clone();
+    assert!(matches!(gp.add_sample(&[f64::NAN, 0.0], &[1.0]), Err(Error::NonFinite { .. })));
+    assert!(matches!(gp.add_sample(&[0.0], &[1.0]), Err(Error::DimensionMismatch { .. })));
+    assert!(matches!(gp.add_sample(&[0.0, 1.0], &[f64::INFINITY]), Err(Error::NonFinite { .. })));
+    assert!(matches!(gp.remove_sample(5), Err(Error::IndexOutOfBounds { index: 5, len: 1 })));
+    assert!(gp.predict(&[0.0, f64::NAN]).is_err());
+    for bad in [
+        GpParams { length_scale: 0.0, ..params() },
+        GpParams { length_scale: f64::NAN, ..params() },
+        GpParams { noise_std: 1e-9, ..params() },
+        GpParams { signal_std: -1.0, ..params() },
+    ] {
+        assert!(matches!(gp.set_params(bad), Err(Error::OutOfRange { .. })), "{bad:?}");
+    }
+    assert!(gp.set_cutoff(0.0).is_err() && gp.set_cutoff(1.0).is_err());
+    assert_eq!(gp.weights(), before.weights());
+    assert_eq!(gp.params(), before.params());
+    assert!(GaussianProcess::new(0, 1, params()).is_err());
+}
+
+#[test]
+fn set_params_refactors_without_stale_state() {
+    let mut gp = GaussianProcess::new(2, 1, params()).unwrap();
+    for i in 0..15 {
+        gp.add_sample(&[0.1 * i as f64, (0.3 * i as f64).sin()], &[(i as f64).cos()]).unwrap();
+    }
+    let new = GpParams { length_scale: 0.7, signal_std: 0.5, noise_std: 0.1 };
+    gp.set_params(new).unwrap();
+    assert_matches_batch(&gp);
+    let mut fresh = GaussianProcess::new(2, 1, new).unwrap();
+    for i in 0..gp.len() {
+        fresh.add_sample(gp.input(i), gp.target(i)).unwrap();
+    }
+    assert_eq!(gp.predict(&[0.4, 0.1]).unwrap(), fresh.predict(&[0.4, 0.1]).unwrap());
+}
+
+#[test]
+fn grid_means_match_point_predictions() {
+    let mut gp =
+        GaussianProcess::new(2, 2, GpParams { length_scale: 0.15, signal_std: 1.0, noise_std: 0.02 })
+            .unwrap();
+    for i in 0..60 {
+        let t = i as f64 / 60.0 * 6.0;
+        gp.add_sample(&[0.8 * t.cos() * (t / 6.0), 0.8 * t.sin() * (t / 6.0)], &[t.sin(), 0.3 * t.cos()])
+            .unwrap();
+    }
+    let grid = gp.grid_means([-1.0, -1.0], [2.0 / 31.0, 2.0 / 31.0], 32, 32).unwrap();
+    let bound = gp.cutoff_error_bound();
+    for j in (0..32).step_by(3) {
+        for i in (0..32).step_by(3) {
+            let x = [-1.0 + i as f64 * 2.0 / 31.0, -1.0 + j as f64 * 2.0 / 31.0];
+            let exact = gp.predict(&x).unwrap();
+            let mut mean = [0.0; 2];
+            let influence = gp.predict_mean_into(&x, &mut mean).unwrap();
+            for c in 0..2 {
+                assert!((grid.at(c, i, j) - exact.mean[c]).abs() <= bound + 1e-12);
+            }
+            assert!((grid.at(2, i, j) - influence).abs() <= 2.0 * bound + 1e-12);
+        }
+    }
+    assert!(gp.grid_means([0.0, 0.0], [0.0, 1.0], 4, 4).is_err());
+    let gp3 = GaussianProcess::new(3, 1, params()).unwrap();
+    assert!(gp3.grid_means([0.0, 0.0], [1.0, 1.0], 4, 4).is_err());
+}
+
+#[test]
+fn likelihood_from_the_factor_matches_batch_and_gradient_matches_finite_differences() {
+    let mut gp = GaussianProcess::new(2, 2, params()).unwrap();
+    for i in 0..25 {
+        let t = i as f64 * 0.37;
+        gp.add_sample(&[t.sin(), (1.3 * t).cos()], &[(2.0 * t).sin(), 0.5 * t.cos()]).unwrap();
+    }
+    let (batch, grad) = lml_with_gradient(gp.inputs(), &gp.targets, 2, 2, &gp.params()).unwrap();
+    assert!((gp.log_marginal_likelihood() - batch).abs() < 1e-8 * batch.abs());
+    let h = 1e-5;
+    let base = gp.params();
+    for k in 0..3 {
+        let shifted = |s: f64| {
+            let mut t = [base.length_scale.ln(), base.signal_std.ln(), base.noise_std.ln()];
+            t[k] += s;
+            let p = GpParams { length_scale: t[0].exp(), signal_std: t[1].exp(), noise_std: t[2].exp() };
+            lml_with_gradient(gp.inputs(), &gp.targets, 2, 2, &p).unwrap().0
+        };
+        let fd = (shifted(h) - shifted(-h)) / (2.0 * h);
+        assert!((fd - grad[k]).abs() < 1e-5 * (1.0 + fd.abs()), "d/dtheta_{k}: {fd} vs {}", grad[k]);
+    }
+}
+
+#[test]
+fn hyperparameter_fit_increases_the_likelihood_within_bounds() {
+    // Data from a smooth function with noise 0.05 and length scale ~0.4.
+    let start = GpParams { length_scale: 0.05, signal_std: 3.0, noise_std: 0.5 };
+    let mut gp = GaussianProcess::new(2, 1, start).unwrap();
+    for i in 0..80 {
+        let x = [((i * 37) % 80) as f64 / 40.0 - 1.0, ((i * 11) % 80) as f64 / 40.0 - 1.0];
+        let noise = 0.05 * (((i * 7919) % 200) as f64 / 100.0 - 1.0);
+        gp.add_sample(&x, &[(2.0 * x[0]).sin() * (1.5 * x[1]).cos() + noise]).unwrap();
+    }
+    let before = gp.log_marginal_likelihood();
+    let settings = FitParams::default();
+    let report = gp.fit_hyperparameters(settings).unwrap();
+    assert!(report.log_likelihood > before + 10.0, "{before} -> {report:?}");
+    assert!(
+        (gp.log_marginal_likelihood() - report.log_likelihood).abs() < 1e-6 * report.log_likelihood.abs()
+    );
+    let p = gp.params();
+    assert!(p.length_scale > 0.15 && p.length_scale < 2.0, "{p:?}");
+    assert!(p.noise_std < 0.2, "{p:?}");
+    assert!(FitParams { noise_std: (1e-8, 1.0), ..settings }.check().is_err());
+    let empty = GaussianProcess::new(2, 1, start).unwrap();
+    assert!(HyperparameterFit::new(&empty, settings).is_err());
+}
