@@ -99,7 +99,6 @@ impl IncrementalCholesky {
             return Err(Error::NotPositiveDefinite { row: n, pivot: pivot_sq });
         }
         let pivot_sq = pivot_sq.max(pivot_floor);
-        self.packed.reserve(n + 1);
         self.packed.extend_from_slice(&l_out[..n]);
         self.packed.push(pivot_sq.sqrt());
         self.n += 1;
@@ -115,21 +114,36 @@ impl IncrementalCholesky {
         }
     }
 
-    /// Solves `L^T X = B` in place for `B` with `cols` columns stored row-major (`n * cols` entries),
-    /// by column-oriented back substitution: row `i` of `L` is read once, contiguously. O(n^2 cols).
+    /// Solves `L^T X = B` in place for `B` with `cols` columns stored row-major (`n * cols` entries).
+    ///
+    /// Column-oriented back substitution: row `i` of `L` is streamed from memory once and used for one
+    /// contiguous axpy per column (columns are transposed into scratch for that, O(n cols)). O(n^2 cols).
     pub fn back_solve_multi(&self, b: &mut [f64], cols: usize) {
-        for i in (0..self.n).rev() {
+        let n = self.n;
+        let mut columns: Vec<Vec<f64>> =
+            (0..cols).map(|c| (0..n).map(|i| b[i * cols + c]).collect()).collect();
+        for i in (0..n).rev() {
             let row = self.row(i);
-            let d = row[i];
-            for c in 0..cols {
-                b[i * cols + c] /= d;
-            }
-            for (j, &lij) in row[..i].iter().enumerate() {
-                for c in 0..cols {
-                    b[j * cols + c] -= lij * b[i * cols + c];
+            for col in columns.iter_mut() {
+                let (head, tail) = col.split_at_mut(i);
+                let xi = tail[0] / row[i];
+                tail[0] = xi;
+                for (h, l) in head.iter_mut().zip(&row[..i]) {
+                    *h -= xi * l;
                 }
             }
         }
+        for (c, col) in columns.iter().enumerate() {
+            for (i, v) in col.iter().enumerate() {
+                b[i * cols + c] = *v;
+            }
+        }
+    }
+
+    /// Reserves packed storage for `additional` more rows.
+    pub fn reserve(&mut self, additional: usize) {
+        let n = self.n + additional;
+        self.packed.reserve(row_start(n).saturating_sub(self.packed.len()));
     }
 
     /// Solves `L X = B` in place for row-major `B` with `cols` columns, rows `from..n` only, assuming

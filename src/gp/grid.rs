@@ -32,7 +32,7 @@ impl GaussianProcess {
     /// The kernel factorises, `k(x, x') = sigma_f^2 e_x(x_1 - x'_1) e_y(x_2 - x'_2)`, so each training
     /// point adds `w_i e_y(j) e_x(i)` over the grid window within the cut-off radius: one exponential per
     /// window row/column and a contiguous multiply-add per node. Cost O(M (w_x + w_y) + M w_x w_y (P + 1))
-    /// with `w = 2 r / step` the window width; error bound as [`GaussianProcess::cutoff_error_bound`].
+    /// with `w = 2 r / step` the window width (only the disc of radius `r` is visited, ~pi/4 of the square); error bound as [`GaussianProcess::cutoff_error_bound`].
     pub fn grid_means(&self, origin: [f64; 2], step: [f64; 2], nx: usize, ny: usize) -> Result<GridMeans> {
         if self.input_dim != 2 {
             return Err(Error::DimensionMismatch {
@@ -74,12 +74,20 @@ impl GaussianProcess {
             }
             let w = &self.weights[i * cols..(i + 1) * cols];
             for j in j0..=j1 {
+                // Only the chord of the cut-off disc at this row: |dx| <= sqrt(r^2 - dy^2).
+                let dy = origin[1] + j as f64 * step[1] - x[1];
+                let half = (radius * radius - dy * dy).max(0.0).sqrt();
+                let Some((a0, a1)) = window(x[0], origin[0], step[0], half, nx) else { continue };
+                let (a0, a1) = (a0.max(i0), a1.min(i1));
+                if a0 > a1 {
+                    continue;
+                }
                 for (c, wc) in coef.iter_mut().zip(w) {
                     *c = ey[j] * wc;
                 }
                 for (column, &c) in columns.iter_mut().zip(&coef) {
-                    let row = &mut column[j * nx + i0..=j * nx + i1];
-                    for (out, e) in row.iter_mut().zip(&ex[i0..=i1]) {
+                    let row = &mut column[j * nx + a0..=j * nx + a1];
+                    for (out, e) in row.iter_mut().zip(&ex[a0..=a1]) {
                         *out += c * e;
                     }
                 }

@@ -32,7 +32,7 @@ use crate::spatial::CellIndex;
 pub const MIN_NOISE_RATIO: f64 = 1e-4;
 
 /// Default relative kernel cut-off of the fast mean path, see [`GaussianProcess::set_cutoff`].
-pub const DEFAULT_CUTOFF: f64 = 1e-8;
+pub const DEFAULT_CUTOFF: f64 = 1e-6;
 
 /// Kernel hyperparameters: length scale `l`, signal std `sigma_f`, noise std `sigma_n`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -280,6 +280,16 @@ impl GaussianProcess {
         self.z.truncate(len * self.cols());
         self.index.rebuild(&self.inputs, self.input_dim);
         self.resolve_weights();
+    }
+
+    /// Reserves memory for `additional` more samples, so that the next adds do not reallocate the
+    /// O(M^2) factor.
+    pub fn reserve(&mut self, additional: usize) {
+        self.chol.reserve(additional);
+        self.inputs.reserve(additional * self.input_dim);
+        self.targets.reserve(additional * self.output_dim);
+        self.z.reserve(additional * self.cols());
+        self.weights.reserve(additional * self.cols());
     }
 
     /// Removes every sample.
