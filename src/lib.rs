@@ -4,5 +4,6 @@
 
 pub mod dynamics;
 pub mod error;
+pub mod modulation;
 
 pub use error::{Error, Result};
