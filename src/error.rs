@@ -88,6 +88,26 @@ pub enum Error {
         /// Version this build reads.
         supported: u32,
     },
+    /// A demonstration sample had a NaN or infinite time or coordinate.
+    #[error("sample {index}: {what} is not finite ({value})")]
+    NonFiniteSample {
+        /// Index of the sample in its stroke.
+        index: usize,
+        /// `"time"` or `"position"`.
+        what: &'static str,
+        /// The value received.
+        value: f64,
+    },
+    /// Demonstration sample times went backwards.
+    #[error("sample {index}: time {time} is before the previous sample's time {previous}")]
+    TimeDecreasing {
+        /// Index of the sample in its stroke.
+        index: usize,
+        /// Time of the previous sample.
+        previous: f64,
+        /// Time received.
+        time: f64,
+    },
 }
 
 /// Shorthand for `Result<T, gpmds::Error>`.

@@ -2,6 +2,7 @@
 //!
 //! (crate docs are written in full with the model; see README.md meanwhile)
 
+pub mod demonstration;
 pub mod dynamics;
 pub mod error;
 pub mod modulation;
