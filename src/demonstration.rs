@@ -370,6 +370,19 @@ pub fn training_pairs(
 /// i.e. once the `window / 2` grid points after it exist; [`StrokeBuilder::finish`] flushes the tail
 /// with truncated windows. The concatenated output equals [`training_pairs`] on the same samples
 /// (property-tested). Memory O(window · D); cost per sample as in the batch path.
+///
+/// ```
+/// use gpmds::demonstration::{DemoParams, StrokeBuilder};
+/// let params = DemoParams { window: 5, ..DemoParams::default() }.check().unwrap();
+/// let mut stroke = StrokeBuilder::new(2, &params).unwrap();
+/// let mut pairs = Vec::new();
+/// for i in 0..10 {
+///     let t = i as f64 * 0.02;
+///     stroke.push(t, &[t, 0.0], &mut pairs).unwrap();
+/// }
+/// assert_eq!(pairs.len(), 8); // the last window/2 = 2 grid points wait for future samples
+/// assert_eq!(stroke.finish(&mut pairs), 2);
+/// ```
 #[derive(Debug, Clone)]
 pub struct StrokeBuilder {
     params: CheckedDemoParams,
