@@ -2,8 +2,10 @@
 //!
 //! (crate docs are written in full with the model; see README.md meanwhile)
 
+pub mod demonstration;
 pub mod dynamics;
 pub mod error;
+pub mod modulation;
 
 pub use error::{Error, Result};
 pub mod cholesky;
