@@ -69,7 +69,7 @@ impl LinearDynamics {
         ensure_finite("attractor", &attractor)?;
         let m = DMatrix::from_row_slice(d, d, &a);
         let eig = m.complex_eigenvalues();
-        if let Some(bad) = eig.iter().find(|e| !(e.re < 0.0) || !e.re.is_finite()) {
+        if let Some(bad) = eig.iter().find(|e| e.re >= 0.0 || !e.re.is_finite()) {
             return Err(Error::UnstableSystem { re: bad.re, im: bad.im });
         }
         Ok(Self { a, attractor })
@@ -82,7 +82,7 @@ impl LinearDynamics {
         if !(rate > 0.0 && rate.is_finite()) {
             return Err(Error::OutOfRange { what: "rate", value: rate, allowed: "finite and > 0" });
         }
-        if !(swirl.abs() < std::f64::consts::FRAC_PI_2) {
+        if swirl.is_nan() || swirl.abs() >= std::f64::consts::FRAC_PI_2 {
             return Err(Error::OutOfRange { what: "swirl", value: swirl, allowed: "|swirl| < pi/2" });
         }
         let t = swirl.tan();

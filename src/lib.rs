@@ -10,5 +10,8 @@ pub mod modulation;
 pub use error::{Error, Result};
 pub mod cholesky;
 pub mod gp;
+pub mod guards;
 pub mod kernel;
+pub mod model;
+pub mod selection;
 pub mod spatial;

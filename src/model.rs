@@ -1,0 +1,471 @@
+//! The GP-MDS model: original dynamics, the GP over modulation parameters, selection, guards and budget.
+//!
+//! `xdot = M(x) f(x)`, `M(x) = g(1 + beta kappa_hat(x)) R(beta theta_hat_rot(x))`, where `theta_hat` is
+//! the GP mean, `beta` the attractor blend and `g` the speed floor of [`crate::guards`].
+
+use std::collections::VecDeque;
+
+use serde::{Deserialize, Serialize};
+
+use crate::dynamics::{BaseDynamics, Dynamics};
+use crate::error::{Error, Result, ensure_finite, ensure_len};
+use crate::gp::{GaussianProcess, GpParams, GridMeans};
+use crate::guards::GuardParams;
+use crate::modulation::{Modulation, wrap_angle};
+use crate::selection::{Decision, Reason, SelectionParams};
+
+/// Largest theta length (3-D: axis-angle + kappa).
+const MAX_THETA: usize = 4;
+
+/// How to make room when the training set is full.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum PruneRule {
+    /// Remove the oldest training point within `2 l` of the new sample (new corrections replace old
+    /// ones locally); if none is that close, the oldest point overall. O(M D).
+    OldestNearby,
+    /// Remove the oldest training point (first in, first out). O(1) to choose.
+    Oldest,
+}
+
+/// A cap on the training-set size M.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Budget {
+    /// Largest M (>= 1).
+    pub max_points: usize,
+    /// What to remove when full.
+    pub rule: PruneRule,
+}
+
+/// Rejects samples that disagree with the recent samples of their own stroke.
+///
+/// The candidate's target is compared with the median of the last `window` accepted-or-rejected
+/// (non-outlier) targets of the stroke: rejected if its rotation differs by more than `max_angle`
+/// (radians) or its `ln(1 + kappa)` by more than `max_log_speed`. Needs 3 earlier targets.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct OutlierParams {
+    /// Neighbours considered (>= 3).
+    pub window: usize,
+    /// Largest rotation difference to the neighbours' median, radians.
+    pub max_angle: f64,
+    /// Largest difference of `ln(1 + kappa)` to the neighbours' median.
+    pub max_log_speed: f64,
+}
+
+impl Default for OutlierParams {
+    fn default() -> Self {
+        Self { window: 5, max_angle: 60f64.to_radians(), max_log_speed: 3f64.ln() }
+    }
+}
+
+/// Everything configurable about a model. Validate with [`ModelSettings::check`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ModelSettings {
+    /// GP hyperparameters.
+    pub gp: GpParams,
+    /// Selection thresholds.
+    pub selection: SelectionParams,
+    /// Stability guards.
+    pub guards: GuardParams,
+    /// Optional training-set cap.
+    pub budget: Option<Budget>,
+    /// Optional outlier rejection.
+    pub outliers: Option<OutlierParams>,
+    /// Velocities below this norm cannot define a rotation (world units / s).
+    pub min_speed: f64,
+}
+
+impl Default for ModelSettings {
+    fn default() -> Self {
+        Self {
+            gp: GpParams { length_scale: 0.1, signal_std: 1.0, noise_std: 0.05 },
+            selection: SelectionParams::default(),
+            guards: GuardParams::default(),
+            budget: None,
+            outliers: None,
+            min_speed: 1e-6,
+        }
+    }
+}
+
+impl ModelSettings {
+    /// Validates every part.
+    pub fn check(self) -> Result<Self> {
+        self.gp.check()?;
+        self.selection.check()?;
+        self.guards.check()?;
+        if let Some(b) = self.budget {
+            if b.max_points == 0 || b.max_points > 1_000_000 {
+                return Err(Error::OutOfRange {
+                    what: "max_points",
+                    value: b.max_points as f64,
+                    allowed: "1..=1e6",
+                });
+            }
+        }
+        if let Some(o) = self.outliers {
+            if o.window < 3 || o.window > 1000 || !(o.max_angle > 0.0) || !(o.max_log_speed > 0.0) {
+                return Err(Error::OutOfRange {
+                    what: "outlier params",
+                    value: o.window as f64,
+                    allowed: "window 3..=1000, positive tolerances",
+                });
+            }
+        }
+        if !(self.min_speed > 0.0 && self.min_speed.is_finite()) {
+            return Err(Error::OutOfRange {
+                what: "min_speed",
+                value: self.min_speed,
+                allowed: "finite and > 0",
+            });
+        }
+        Ok(self)
+    }
+}
+
+/// Modulation fields on a regular 2-D grid (effective, i.e. after the guards).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModulationGrid {
+    /// Nodes along x.
+    pub nx: usize,
+    /// Nodes along y.
+    pub ny: usize,
+    /// Node (0, 0).
+    pub origin: [f64; 2],
+    /// Spacing.
+    pub step: [f64; 2],
+    /// Effective rotation angle per node (row-major, `j * nx + i`).
+    pub phi: Vec<f64>,
+    /// Effective kappa per node.
+    pub kappa: Vec<f64>,
+    /// GP influence `a(x)^T 1` per node (about 1 on the data, 0 far away).
+    pub influence: Vec<f64>,
+}
+
+/// A GP-MDS model. Implements [`Dynamics`] with the reshaped flow.
+///
+/// ```
+/// use gpmds::dynamics::{BaseDynamics, Dynamics, LinearDynamics};
+/// use gpmds::model::{GpMds, ModelSettings};
+/// let base = BaseDynamics::Linear(LinearDynamics::planar(1.0, 0.0, [0.0, 0.0]).unwrap());
+/// let mut model = GpMds::new(base, ModelSettings::default()).unwrap();
+/// // Demonstrate an upward velocity where the base flow points left.
+/// let d = model.offer(&[0.5, 0.0], &[0.0, 0.5]).unwrap();
+/// assert!(d.accepted);
+/// let v = model.velocity(&[0.5, 0.0]);
+/// assert!(v[1] > 0.4 && v[0].abs() < 0.1);
+/// // Far away the original flow is unchanged.
+/// assert_eq!(model.velocity(&[-3.0, 2.0]), vec![3.0, -2.0]);
+/// ```
+#[derive(Debug, Clone)]
+pub struct GpMds {
+    base: BaseDynamics,
+    settings: ModelSettings,
+    modulation: Modulation,
+    gp: GaussianProcess,
+    /// Insertion sequence number of each GP row (for age-based pruning).
+    ages: Vec<u64>,
+    next_age: u64,
+    /// Recent targets of the current stroke (outlier test).
+    recent: VecDeque<[f64; MAX_THETA]>,
+    revision: u64,
+}
+
+impl GpMds {
+    /// A model with no training data over `base` (2-D or 3-D). Settings are checked.
+    pub fn new(base: BaseDynamics, settings: ModelSettings) -> Result<Self> {
+        let settings = settings.check()?;
+        let modulation = Modulation::for_dim(base.dim())?;
+        let gp = GaussianProcess::new(base.dim(), modulation.theta_len(), settings.gp)?;
+        Ok(Self {
+            base,
+            settings,
+            modulation,
+            gp,
+            ages: Vec::new(),
+            next_age: 0,
+            recent: VecDeque::new(),
+            revision: 0,
+        })
+    }
+
+    /// The original dynamics.
+    pub fn base(&self) -> &BaseDynamics {
+        &self.base
+    }
+
+    /// Current settings.
+    pub fn settings(&self) -> &ModelSettings {
+        &self.settings
+    }
+
+    /// The underlying GP over theta.
+    pub fn gp(&self) -> &GaussianProcess {
+        &self.gp
+    }
+
+    /// The modulation family (2-D or 3-D).
+    pub fn modulation(&self) -> Modulation {
+        self.modulation
+    }
+
+    /// Number of training points M.
+    pub fn len(&self) -> usize {
+        self.gp.len()
+    }
+
+    /// True without training points.
+    pub fn is_empty(&self) -> bool {
+        self.gp.is_empty()
+    }
+
+    /// A counter that changes whenever the reshaped flow may have changed; cache render data on it.
+    pub fn revision(&self) -> u64 {
+        self.revision
+    }
+
+    fn bump(&mut self) {
+        self.revision = self.revision.wrapping_add(1);
+    }
+
+    /// Starts a new stroke: clears the outlier test's neighbourhood.
+    pub fn begin_stroke(&mut self) {
+        self.recent.clear();
+    }
+
+    /// Training input `i` and its target theta.
+    pub fn training_point(&self, i: usize) -> (&[f64], &[f64]) {
+        (self.gp.input(i), self.gp.target(i))
+    }
+
+    fn distance_to_attractor(&self, x: &[f64]) -> f64 {
+        crate::kernel::sq_dist(x, self.base.attractor()).sqrt()
+    }
+
+    /// Raw GP mean theta at `x` (no guards) into `theta` (length `theta_len`). O(neighbours).
+    fn raw_theta(&self, x: &[f64], theta: &mut [f64]) -> Result<f64> {
+        self.gp.predict_mean_into(x, theta)
+    }
+
+    /// Effective theta at `x` (GP mean, then blend and speed floor) into `theta`; returns the influence.
+    /// O(neighbours).
+    pub fn theta_at(&self, x: &[f64], theta: &mut [f64]) -> Result<f64> {
+        ensure_len("state", x, self.base.dim())?;
+        let influence = self.raw_theta(x, theta)?;
+        self.settings.guards.apply(theta, self.distance_to_attractor(x));
+        Ok(influence)
+    }
+
+    /// Offers one demonstrated sample `(x, xdot)`; it enters the GP if the current model predicts it
+    /// badly (see [`crate::selection`]). Returns the decision record. Cost: O(neighbours) for the
+    /// decision, plus O(M^2) when accepted (O(M^2) more when the budget prunes). Errors (wrong length,
+    /// non-finite values, numerical failure) leave the model unchanged.
+    pub fn offer(&mut self, x: &[f64], xdot: &[f64]) -> Result<Decision> {
+        let d = self.base.dim();
+        ensure_len("state", x, d)?;
+        ensure_len("velocity", xdot, d)?;
+        ensure_finite("state", x)?;
+        ensure_finite("velocity", xdot)?;
+        if self.distance_to_attractor(x) <= self.settings.guards.blend_inner {
+            return Ok(Decision::rejected(Reason::NearAttractor));
+        }
+        let n = self.modulation.theta_len();
+        let f = self.base.velocity(x);
+        let mut target = [0.0; MAX_THETA];
+        if self.modulation.theta_from_pair(&f, xdot, self.settings.min_speed, &mut target[..n]).is_err() {
+            return Ok(Decision::rejected(Reason::CannotCompare));
+        }
+        if self.settings.selection.direction_only {
+            target[n - 1] = 0.0;
+        }
+        let mut predicted = [0.0; MAX_THETA];
+        self.raw_theta(x, &mut predicted[..n])?;
+        if self.modulation == Modulation::Planar {
+            // The representative of phi closest to the prediction: continuous along strokes and with
+            // earlier data, so neighbouring targets never differ by 2 pi.
+            target[0] = predicted[0] + wrap_angle(target[0] - predicted[0]);
+        }
+        let j1 = (target[n - 1] - predicted[n - 1]).abs() / (1.0 + target[n - 1]);
+        let j2 = self.modulation.rotation_distance(&target[..n], &predicted[..n])?;
+        if self.is_outlier(&target) {
+            return Ok(Decision { accepted: false, j1, j2, reason: Reason::Outlier, pruned: None });
+        }
+        self.remember(target);
+        let reason =
+            if self.gp.is_empty() { Reason::FirstPoint } else { self.settings.selection.judge(j1, j2) };
+        if !reason.accepts() {
+            return Ok(Decision { accepted: false, j1, j2, reason, pruned: None });
+        }
+        let pruned = self.make_room(x)?;
+        self.gp.add_sample(x, &target[..n])?;
+        self.ages.push(self.next_age);
+        self.next_age += 1;
+        self.bump();
+        Ok(Decision { accepted: true, j1, j2, reason, pruned })
+    }
+
+    fn remember(&mut self, target: [f64; MAX_THETA]) {
+        if let Some(o) = self.settings.outliers {
+            self.recent.push_back(target);
+            while self.recent.len() > o.window {
+                self.recent.pop_front();
+            }
+        }
+    }
+
+    fn is_outlier(&self, target: &[f64; MAX_THETA]) -> bool {
+        let Some(o) = self.settings.outliers else { return false };
+        if self.recent.len() < 3 {
+            return false;
+        }
+        let n = self.modulation.theta_len();
+        let median = |mut v: Vec<f64>| {
+            v.sort_by(f64::total_cmp);
+            v[v.len() / 2]
+        };
+        let log_speed = |t: &[f64; MAX_THETA]| (1.0 + t[n - 1]).max(1e-12).ln();
+        let speed_median = median(self.recent.iter().map(log_speed).collect());
+        let angle_dev = median(
+            self.recent
+                .iter()
+                .map(|r| self.modulation.rotation_distance(&target[..n], &r[..n]).unwrap_or(0.0))
+                .collect(),
+        );
+        angle_dev > o.max_angle || (log_speed(target) - speed_median).abs() > o.max_log_speed
+    }
+
+    /// Applies the budget before an insertion at `x`; returns the removed index.
+    fn make_room(&mut self, x: &[f64]) -> Result<Option<usize>> {
+        let Some(budget) = self.settings.budget else { return Ok(None) };
+        if self.gp.len() < budget.max_points {
+            return Ok(None);
+        }
+        let oldest = |idx: &mut dyn Iterator<Item = usize>| idx.min_by_key(|&i| self.ages[i]);
+        let victim = match budget.rule {
+            PruneRule::Oldest => oldest(&mut (0..self.gp.len())),
+            PruneRule::OldestNearby => {
+                let r2 = (2.0 * self.settings.gp.length_scale).powi(2);
+                let mut near =
+                    (0..self.gp.len()).filter(|&i| crate::kernel::sq_dist(x, self.gp.input(i)) <= r2);
+                oldest(&mut near).or_else(|| oldest(&mut (0..self.gp.len())))
+            }
+        };
+        let Some(victim) = victim else { return Ok(None) };
+        self.remove_point(victim)?;
+        Ok(Some(victim))
+    }
+
+    /// Removes training point `i`. O(M^2).
+    pub fn remove_point(&mut self, i: usize) -> Result<()> {
+        self.gp.remove_sample(i)?;
+        self.ages.remove(i);
+        self.bump();
+        Ok(())
+    }
+
+    /// Keeps the first `len` training points (exact undo of the last insertions).
+    pub fn truncate(&mut self, len: usize) {
+        if len < self.gp.len() {
+            self.gp.truncate(len);
+            self.ages.truncate(len);
+            self.bump();
+        }
+    }
+
+    /// Removes all training data.
+    pub fn clear(&mut self) {
+        self.truncate(0);
+        self.recent.clear();
+    }
+
+    /// Adds a training point directly, bypassing selection (used when loading a saved model).
+    pub fn insert_trained(&mut self, x: &[f64], theta: &[f64]) -> Result<()> {
+        self.gp.add_sample(x, theta)?;
+        self.ages.push(self.next_age);
+        self.next_age += 1;
+        self.bump();
+        Ok(())
+    }
+
+    /// Replaces the GP hyperparameters (refactor, O(M^3 / 3)); unchanged on error.
+    pub fn set_gp_params(&mut self, params: GpParams) -> Result<()> {
+        self.gp.set_params(params)?;
+        self.settings.gp = params;
+        self.bump();
+        Ok(())
+    }
+
+    /// Replaces the settings that do not need the training data rebuilt (selection, guards, budget,
+    /// outliers, min_speed) and the GP params (refactor). Unchanged on error.
+    pub fn set_settings(&mut self, settings: ModelSettings) -> Result<()> {
+        let settings = settings.check()?;
+        if settings.gp != self.settings.gp {
+            self.gp.set_params(settings.gp)?;
+        }
+        self.settings = settings;
+        self.bump();
+        Ok(())
+    }
+
+    /// Effective modulation on a grid (2-D only), via the GP's separable grid path.
+    /// O(M w^2) + O(nx ny); see [`GaussianProcess::grid_means`].
+    pub fn modulation_grid(
+        &self,
+        origin: [f64; 2],
+        step: [f64; 2],
+        nx: usize,
+        ny: usize,
+    ) -> Result<ModulationGrid> {
+        let GridMeans { columns, .. } = self.gp.grid_means(origin, step, nx, ny)?;
+        let [phi_raw, kappa_raw, influence] = <[Vec<f64>; 3]>::try_from(columns)
+            .map_err(|_| Error::DimensionMismatch { what: "grid columns", expected: 3, got: 0 })?;
+        let mut phi = phi_raw;
+        let mut kappa = kappa_raw;
+        let attractor = self.base.attractor();
+        for j in 0..ny {
+            for i in 0..nx {
+                let k = j * nx + i;
+                let x = [origin[0] + i as f64 * step[0], origin[1] + j as f64 * step[1]];
+                let r = (x[0] - attractor[0]).hypot(x[1] - attractor[1]);
+                let mut theta = [phi[k], kappa[k]];
+                self.settings.guards.apply(&mut theta, r);
+                phi[k] = theta[0];
+                kappa[k] = theta[1];
+            }
+        }
+        Ok(ModulationGrid { nx, ny, origin, step, phi, kappa, influence })
+    }
+
+    /// Replaces the original dynamics (same dimension), re-deriving nothing: callers that want the
+    /// training targets recomputed against the new base replay their demonstrations (see
+    /// [`crate::session::Session`]).
+    pub fn with_base(&self, base: BaseDynamics) -> Result<Self> {
+        GpMds::new(base, self.settings)
+    }
+}
+
+impl Dynamics for GpMds {
+    fn dim(&self) -> usize {
+        self.base.dim()
+    }
+
+    fn attractor(&self) -> &[f64] {
+        self.base.attractor()
+    }
+
+    /// `M(x) f(x)`. O(neighbours) per call; a non-finite `x` yields the base velocity there.
+    fn velocity_into(&self, x: &[f64], out: &mut [f64]) {
+        let n = self.modulation.theta_len();
+        let mut f = [0.0; 3];
+        let d = self.base.dim();
+        self.base.velocity_into(x, &mut f[..d]);
+        let mut theta = [0.0; MAX_THETA];
+        if self.theta_at(x, &mut theta[..n]).is_err()
+            || self.modulation.modulate_into(&theta[..n], &f[..d], out).is_err()
+        {
+            out.copy_from_slice(&f[..d]);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests;

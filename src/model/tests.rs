@@ -1,0 +1,233 @@
+use super::*;
+use crate::dynamics::{LinearDynamics, Preset, PresetDynamics};
+
+fn linear() -> BaseDynamics {
+    BaseDynamics::Linear(LinearDynamics::planar(1.0, 0.0, [0.0, 0.0]).unwrap())
+}
+
+fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|a| a * a).sum::<f64>().sqrt()
+}
+
+/// A demonstrated stroke: a horizontal line at y = 0.5 moving right at speed 0.8.
+fn stroke_samples() -> Vec<([f64; 2], [f64; 2])> {
+    (0..60).map(|i| ([-0.6 + 0.02 * i as f64, 0.5], [0.8, 0.0])).collect()
+}
+
+#[test]
+fn first_point_is_accepted_and_a_repeat_is_well_predicted() {
+    let mut model = GpMds::new(linear(), ModelSettings::default()).unwrap();
+    let d = model.offer(&[0.5, 0.5], &[0.0, 1.0]).unwrap();
+    assert!(d.accepted && d.reason == Reason::FirstPoint);
+    let rev = model.revision();
+    let d = model.offer(&[0.5, 0.5], &[0.0, 1.0]).unwrap();
+    assert!(!d.accepted && d.reason == Reason::WellPredicted, "{d:?}");
+    assert!(d.j1 < 0.3 && d.j2 < 10f64.to_radians());
+    assert_eq!(model.revision(), rev);
+    // A much faster demonstration at the same place is a speed error.
+    let d = model.offer(&[0.5, 0.5], &[0.0, 3.0]).unwrap();
+    assert!(d.accepted && d.reason == Reason::SpeedError, "{d:?}");
+}
+
+#[test]
+fn the_flow_bends_along_a_stroke_and_is_unchanged_far_away_and_at_the_attractor() {
+    let mut model = GpMds::new(linear(), ModelSettings::default()).unwrap();
+    let mut accepted = 0;
+    for (x, v) in stroke_samples() {
+        accepted += usize::from(model.offer(&x, &v).unwrap().accepted);
+    }
+    assert!(accepted >= 3 && accepted < 60, "accepted {accepted}");
+    let v = model.velocity(&[0.0, 0.5]);
+    let cos = v[0] / norm(&v);
+    assert!(cos > 0.95, "flow at the stroke {v:?}");
+    assert!((norm(&v) - 0.8).abs() < 0.15, "speed at the stroke {v:?}");
+    let base = model.base().clone();
+    for x in [[2.0, -2.0], [-1.5, -1.5], [0.0, -1.0]] {
+        assert_eq!(model.velocity(&x), base.velocity(&x), "far point {x:?}");
+    }
+    assert_eq!(model.velocity(&[0.01, 0.02]), base.velocity(&[0.01, 0.02]));
+}
+
+#[test]
+fn no_equilibrium_but_the_attractor_after_random_strokes() {
+    let base = BaseDynamics::Preset(PresetDynamics::new(Preset::SCurve, [0.0, 0.0]).unwrap());
+    let mut model = GpMds::new(base.clone(), ModelSettings::default()).unwrap();
+    // Strokes opposing the flow and crawling (kappa ~ -0.95) as adversarial inputs.
+    let mut seed = 12345u64;
+    let mut rand = || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    };
+    for _ in 0..6 {
+        let (cx, cy, ang) = (rand(), rand(), 3.2 * rand());
+        for k in 0..40 {
+            let x = [cx + 0.01 * k as f64 * ang.cos(), cy + 0.01 * k as f64 * ang.sin()];
+            let f = base.velocity(&x);
+            let v = [-0.05 * f[0] + 0.02 * rand(), -0.05 * f[1] + 0.02 * rand()];
+            model.offer(&x, &v).unwrap();
+        }
+    }
+    assert!(model.len() > 10);
+    let floor = model.settings().guards.speed_floor;
+    for i in 0..=120 {
+        for j in 0..=120 {
+            let x = [-1.5 + 0.025 * i as f64, -1.5 + 0.025 * j as f64];
+            if norm(&x) < 1e-9 {
+                continue;
+            }
+            let v = model.velocity(&x);
+            let f = base.velocity(&x);
+            assert!(norm(&v) >= floor * norm(&f) * (1.0 - 1e-12), "|v| too small at {x:?}");
+        }
+    }
+}
+
+#[test]
+fn budget_prunes_the_oldest_nearby_point() {
+    let settings = ModelSettings {
+        budget: Some(Budget { max_points: 5, rule: PruneRule::OldestNearby }),
+        ..ModelSettings::default()
+    };
+    let mut model = GpMds::new(linear(), settings).unwrap();
+    // Five far-apart points, then a new one next to the third.
+    let spots = [[-0.8, 0.8], [0.8, 0.8], [0.0, 0.6], [-0.8, -0.8], [0.8, -0.8]];
+    for s in spots {
+        assert!(model.offer(&s, &[0.0, 1.0]).unwrap().accepted);
+    }
+    let d = model.offer(&[0.02, 0.6], &[1.0, 0.0]).unwrap();
+    assert!(d.accepted);
+    assert_eq!(d.pruned, Some(2));
+    assert_eq!(model.len(), 5);
+    // Far from everything: the globally oldest goes.
+    let d = model.offer(&[-0.5, 0.0], &[0.0, 1.0]).unwrap();
+    assert_eq!(d.pruned, Some(0));
+    let fifo = ModelSettings { budget: Some(Budget { max_points: 2, rule: PruneRule::Oldest }), ..settings };
+    let mut model = GpMds::new(linear(), fifo).unwrap();
+    for s in spots {
+        model.offer(&s, &[0.0, 1.0]).unwrap();
+    }
+    assert_eq!(model.len(), 2);
+    assert_eq!(model.training_point(0).0, &spots[3]);
+}
+
+#[test]
+fn outliers_inside_a_stroke_are_rejected() {
+    let settings = ModelSettings { outliers: Some(OutlierParams::default()), ..ModelSettings::default() };
+    let mut model = GpMds::new(linear(), settings).unwrap();
+    model.begin_stroke();
+    let samples = stroke_samples();
+    for (i, (x, v)) in samples.iter().enumerate() {
+        let v = if i == 30 { [-0.8, -0.1] } else { *v };
+        let d = model.offer(x, &v).unwrap();
+        if i == 30 {
+            assert_eq!(d.reason, Reason::Outlier);
+        } else {
+            assert_ne!(d.reason, Reason::Outlier, "sample {i}");
+        }
+    }
+}
+
+#[test]
+fn direction_only_learns_no_speed_change() {
+    let settings = ModelSettings {
+        selection: SelectionParams { direction_only: true, ..SelectionParams::default() },
+        ..ModelSettings::default()
+    };
+    let mut model = GpMds::new(linear(), settings).unwrap();
+    for (x, v) in stroke_samples() {
+        model.offer(&x, &[v[0] * 5.0, v[1]]).unwrap();
+    }
+    for i in 0..model.len() {
+        assert_eq!(model.training_point(i).1[1], 0.0);
+    }
+    let v = model.velocity(&[0.0, 0.5]);
+    assert!((norm(&v) - norm(&model.base().velocity(&[0.0, 0.5]))).abs() < 1e-9);
+}
+
+#[test]
+fn targets_stay_continuous_along_a_circling_stroke() {
+    // A spiral far from the attractor: the demonstrated direction turns through 2 pi relative to f per
+    // loop; loops are 4 l apart so the second does not overlap the first.
+    let settings = ModelSettings {
+        selection: SelectionParams { j2_max: Some(0.05), ..SelectionParams::default() },
+        ..ModelSettings::default()
+    };
+    let base = BaseDynamics::Linear(LinearDynamics::planar(1.0, 0.0, [-5.0, 0.0]).unwrap());
+    let mut model = GpMds::new(base, settings).unwrap();
+    let mut last: Option<f64> = None;
+    let mut total_turn = 0.0;
+    for k in 0..400 {
+        let a = 2.2 * std::f64::consts::TAU * k as f64 / 400.0;
+        let r = 0.3 + 0.4 * a / std::f64::consts::TAU;
+        let x = [r * a.cos(), r * a.sin()];
+        let v = [-a.sin(), a.cos()];
+        let before = model.len();
+        model.offer(&x, &v).unwrap();
+        if model.len() > before {
+            let phi = model.training_point(model.len() - 1).1[0];
+            if let Some(prev) = last {
+                assert!((phi - prev).abs() < 1.0, "jump {prev} -> {phi} at step {k}");
+                total_turn += phi - prev;
+            }
+            last = Some(phi);
+        }
+    }
+    // 2.2 turns of the spiral, one accepted sample after another: the unwrapped angle keeps growing.
+    assert!(total_turn > 1.8 * std::f64::consts::TAU, "turned {total_turn}");
+}
+
+#[test]
+fn three_dimensional_model_learns_a_rotation() {
+    let base = BaseDynamics::Linear(
+        LinearDynamics::new(vec![-1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, -1.0], vec![0.0; 3]).unwrap(),
+    );
+    let mut model = GpMds::new(base, ModelSettings::default()).unwrap();
+    for k in 0..30 {
+        let x = [0.5, -0.3 + 0.02 * k as f64, 0.2];
+        model.offer(&x, &[0.0, 0.0, 0.7]).unwrap();
+    }
+    let v = model.velocity(&[0.5, 0.0, 0.2]);
+    assert!(v[2] > 0.6 && v[0].abs() < 0.1 && v[1].abs() < 0.1, "{v:?}");
+    assert_eq!(model.velocity(&[-2.0, 2.0, 2.0]), vec![2.0, -2.0, -2.0]);
+}
+
+#[test]
+fn bad_inputs_change_nothing() {
+    let mut model = GpMds::new(linear(), ModelSettings::default()).unwrap();
+    model.offer(&[0.5, 0.5], &[0.0, 1.0]).unwrap();
+    let rev = model.revision();
+    assert!(model.offer(&[f64::NAN, 0.0], &[1.0, 0.0]).is_err());
+    assert!(model.offer(&[0.0, 0.0, 0.0], &[1.0, 0.0]).is_err());
+    assert!(model.offer(&[0.3, 0.0], &[f64::INFINITY, 0.0]).is_err());
+    assert_eq!(model.offer(&[0.3, 0.3], &[0.0, 0.0]).unwrap().reason, Reason::CannotCompare);
+    assert_eq!(model.offer(&[0.01, 0.0], &[0.0, 1.0]).unwrap().reason, Reason::NearAttractor);
+    assert!(model.remove_point(7).is_err());
+    let bad = ModelSettings {
+        gp: GpParams { length_scale: -1.0, ..ModelSettings::default().gp },
+        ..ModelSettings::default()
+    };
+    assert!(model.set_settings(bad).is_err());
+    assert_eq!(model.revision(), rev);
+    assert_eq!(model.len(), 1);
+}
+
+#[test]
+fn modulation_grid_matches_point_queries() {
+    let mut model = GpMds::new(linear(), ModelSettings::default()).unwrap();
+    for (x, v) in stroke_samples() {
+        model.offer(&x, &v).unwrap();
+    }
+    let grid = model.modulation_grid([-1.0, -1.0], [0.05, 0.05], 41, 41).unwrap();
+    let bound = model.gp().cutoff_error_bound();
+    for j in (0..41).step_by(4) {
+        for i in (0..41).step_by(4) {
+            let x = [-1.0 + 0.05 * i as f64, -1.0 + 0.05 * j as f64];
+            let mut theta = [0.0; 2];
+            let infl = model.theta_at(&x, &mut theta).unwrap();
+            let k = j * 41 + i;
+            assert!((grid.phi[k] - theta[0]).abs() <= 4.0 * bound + 1e-12);
+            assert!((grid.kappa[k] - theta[1]).abs() <= 4.0 * bound + 1e-12);
+            assert!((grid.influence[k] - infl).abs() <= 4.0 * bound + 1e-12);
+        }
+    }
+}

@@ -1,0 +1,145 @@
+//! The seed's incremental selection criterion and the decision record it produces.
+//!
+//! For a candidate with target `theta = (phi, kappa)` and the current GP prediction
+//! `theta_hat = (phi_hat, kappa_hat)` at the same place:
+//!
+//! * speed error `J1 = |kappa - kappa_hat| / (1 + kappa)`,
+//! * angle error `J2 = min_k |phi - phi_hat + 2 k pi|` (3-D: the angle of `R_hat^T R`).
+//!
+//! The candidate enters the GP if `J1 > J1_max` or `J2 > J2_max` (each test can be switched off).
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+
+/// Selection thresholds. `None` switches a test off. Validate with [`SelectionParams::check`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SelectionParams {
+    /// Speed-error threshold `J1_max` (dimensionless, default 0.3).
+    pub j1_max: Option<f64>,
+    /// Angle-error threshold `J2_max` in radians (default 10°).
+    pub j2_max: Option<f64>,
+    /// Ignore the demonstrated speed: targets get `kappa = 0` (only the direction is learned).
+    pub direction_only: bool,
+}
+
+impl Default for SelectionParams {
+    fn default() -> Self {
+        Self { j1_max: Some(0.3), j2_max: Some(10f64.to_radians()), direction_only: false }
+    }
+}
+
+impl SelectionParams {
+    /// Validates: `J1_max` finite and `>= 0`, `J2_max` in `[0, pi]`.
+    pub fn check(self) -> Result<Self> {
+        if let Some(j1) = self.j1_max {
+            if !(j1.is_finite() && j1 >= 0.0) {
+                return Err(Error::OutOfRange { what: "j1_max", value: j1, allowed: "finite and >= 0" });
+            }
+        }
+        if let Some(j2) = self.j2_max {
+            if !(0.0..=std::f64::consts::PI).contains(&j2) {
+                return Err(Error::OutOfRange { what: "j2_max", value: j2, allowed: "0 <= j2_max <= pi" });
+            }
+        }
+        Ok(self)
+    }
+
+    /// Applies the criterion to measured errors (the GP must be non-empty; the first point is
+    /// accepted by the caller).
+    pub fn judge(&self, j1: f64, j2: f64) -> Reason {
+        let speed = self.j1_max.is_some_and(|t| j1 > t);
+        let angle = self.j2_max.is_some_and(|t| j2 > t);
+        match (speed, angle) {
+            (true, true) => Reason::SpeedAndAngleError,
+            (true, false) => Reason::SpeedError,
+            (false, true) => Reason::AngleError,
+            (false, false) => Reason::WellPredicted,
+        }
+    }
+}
+
+/// Why a candidate was accepted or rejected.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Reason {
+    /// Accepted: the GP was empty.
+    FirstPoint,
+    /// Accepted: `J1 > J1_max`.
+    SpeedError,
+    /// Accepted: `J2 > J2_max`.
+    AngleError,
+    /// Accepted: both errors above their thresholds.
+    SpeedAndAngleError,
+    /// Rejected: the GP already predicts it within both thresholds.
+    WellPredicted,
+    /// Rejected: within the guard radius of the attractor.
+    NearAttractor,
+    /// Rejected: `|f(x)|` or `|xdot|` too small to define a rotation.
+    CannotCompare,
+    /// Rejected: inconsistent with its stroke neighbours.
+    Outlier,
+}
+
+impl Reason {
+    /// True for the accepting reasons.
+    pub fn accepts(self) -> bool {
+        matches!(
+            self,
+            Reason::FirstPoint | Reason::SpeedError | Reason::AngleError | Reason::SpeedAndAngleError
+        )
+    }
+
+    /// A short human-readable explanation.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Reason::FirstPoint => "accepted: first point",
+            Reason::SpeedError => "accepted: speed error J1 above threshold",
+            Reason::AngleError => "accepted: angle error J2 above threshold",
+            Reason::SpeedAndAngleError => "accepted: J1 and J2 above thresholds",
+            Reason::WellPredicted => "rejected: already well predicted",
+            Reason::NearAttractor => "rejected: too close to the attractor",
+            Reason::CannotCompare => "rejected: speed too small to compare directions",
+            Reason::Outlier => "rejected: outlier against its stroke neighbours",
+        }
+    }
+}
+
+/// The record of one offered sample.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Decision {
+    /// Whether the sample entered the GP.
+    pub accepted: bool,
+    /// Speed error `J1` against the prediction before the decision (NaN when not computed).
+    pub j1: f64,
+    /// Angle error `J2` in radians (NaN when not computed).
+    pub j2: f64,
+    /// Why.
+    pub reason: Reason,
+    /// Index of a training point removed to respect the budget, if any.
+    pub pruned: Option<usize>,
+}
+
+impl Decision {
+    pub(crate) fn rejected(reason: Reason) -> Self {
+        Self { accepted: false, j1: f64::NAN, j2: f64::NAN, reason, pruned: None }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn thresholds_and_switches() {
+        let p = SelectionParams::default();
+        assert_eq!(p.judge(0.31, 0.0), Reason::SpeedError);
+        assert_eq!(p.judge(0.29, 0.2), Reason::AngleError);
+        assert_eq!(p.judge(0.5, 0.5), Reason::SpeedAndAngleError);
+        assert_eq!(p.judge(0.29, 0.17), Reason::WellPredicted);
+        let angle_only = SelectionParams { j1_max: None, ..p };
+        assert_eq!(angle_only.judge(10.0, 0.0), Reason::WellPredicted);
+        assert!(SelectionParams { j2_max: Some(4.0), ..p }.check().is_err());
+        assert!(SelectionParams { j1_max: Some(f64::NAN), ..p }.check().is_err());
+        assert!(Reason::AngleError.accepts() && !Reason::Outlier.accepts());
+    }
+}
