@@ -1,6 +1,8 @@
 //! Recorded demonstrations: time-stamped positions with their velocities, as read from data sets
 //! ([`crate::lasa`]) or user recordings ([`crate::demo_csv`]).
 
+use crate::error::{Error, Result, ensure_finite};
+
 /// One demonstrated trajectory in `D` dimensions: samples `(t_i, x_i, xdot_i)`, `i = 0..n`.
 ///
 /// Invariant kept by every constructor in this crate: `t`, `pos` and `vel` (and `acc` when present) have
@@ -25,11 +27,34 @@ pub type Demonstration3 = Demonstration<3>;
 
 impl<const D: usize> Demonstration<D> {
     /// Builds a demonstration from times and positions, estimating velocities with
-    /// [`central_differences`]. The caller guarantees equal lengths (>= 2) and strictly increasing `t`.
-    /// Cost O(n D).
-    pub fn from_positions(t: Vec<f64>, pos: Vec<[f64; D]>) -> Self {
+    /// [`central_differences`]. Checks: equal lengths ([`Error::DimensionMismatch`]), at least 2 samples
+    /// ([`Error::TooFewPoints`]), finite values ([`Error::NonFinite`]) and strictly increasing `t`
+    /// ([`Error::OutOfRange`] naming the first non-positive step). Cost O(n D).
+    ///
+    /// ```
+    /// use gpmds::recorded::Demonstration;
+    /// let d = Demonstration::from_positions(vec![0.0, 0.5], vec![[0.0, 0.0], [1.0, 2.0]]).unwrap();
+    /// assert_eq!(d.vel, vec![[2.0, 4.0], [2.0, 4.0]]);
+    /// assert!(Demonstration::from_positions(vec![0.0, 0.0], vec![[0.0], [1.0]]).is_err());
+    /// ```
+    pub fn from_positions(t: Vec<f64>, pos: Vec<[f64; D]>) -> Result<Self> {
+        if t.len() != pos.len() {
+            return Err(Error::DimensionMismatch { what: "sample times", expected: pos.len(), got: t.len() });
+        }
+        if pos.len() < 2 {
+            return Err(Error::TooFewPoints { what: "demonstration samples", needed: 2, got: pos.len() });
+        }
+        ensure_finite("sample times", &t)?;
+        ensure_finite("positions", pos.as_flattened())?;
+        if let Some(step) = t.windows(2).map(|w| w[1] - w[0]).find(|step| *step <= 0.0) {
+            return Err(Error::OutOfRange {
+                what: "time step",
+                value: step,
+                allowed: "> 0 (t strictly increasing)",
+            });
+        }
         let vel = central_differences(&t, &pos);
-        Self { t, pos, vel, acc: None }
+        Ok(Self { t, pos, vel, acc: None })
     }
 
     /// Number of samples.

@@ -16,8 +16,9 @@ fn round_trip_is_exact_for_positions_and_times() {
     let a = Demonstration::from_positions(
         vec![0.0, 0.1 + 0.2, 0.7, 1.0e3],
         vec![[-123.456, 1e-7], [0.1 + 0.2, -0.0], [f64::MAX / 4.0, 5e-300], [0.0, 0.0]],
-    );
-    let b = Demonstration::from_positions(vec![-1.0, -0.5], vec![[1.0, 2.0], [3.0, 4.0]]);
+    )
+    .unwrap();
+    let b = Demonstration::from_positions(vec![-1.0, -0.5], vec![[1.0, 2.0], [3.0, 4.0]]).unwrap();
     let text = write_csv(&[a.clone(), b.clone()]);
     assert!(text.starts_with("demo,t,x,y\n"), "{text}");
     let back = planar(&text);
@@ -29,7 +30,8 @@ fn spatial_round_trip() {
     let a = Demonstration::from_positions(
         vec![0.0, 1.0, 2.5],
         vec![[1.0, 2.0, 3.0], [0.5, 1.0, 1.5], [0.0, 0.0, 0.0]],
-    );
+    )
+    .unwrap();
     let text = write_csv(std::slice::from_ref(&a));
     assert!(text.starts_with("demo,t,x,y,z\n"));
     let CsvDemos::Spatial(back) = parse_csv(&text).unwrap() else { panic!("not spatial") };
@@ -88,4 +90,19 @@ fn bad_inputs_name_line_and_column() {
     assert_eq!(parse_csv_bytes(b"demo,t,x,y\n0,0,\xff,0\n"), Err(CsvError::NotUtf8 { offset: 15 }));
     let z = parse_csv("demo,t,x,y,z\n0,0,0,0\n").unwrap_err();
     assert_eq!(z, CsvError::FieldCount { line: 2, expected: 5, found: 4 });
+}
+
+#[test]
+fn from_positions_validates() {
+    use gpmds::Error;
+    let ok = Demonstration::from_positions(vec![0.0, 1.0], vec![[0.0, 0.0], [1.0, 1.0]]);
+    assert!(ok.is_ok());
+    let err = Demonstration::from_positions(vec![0.0], vec![[0.0, 0.0], [1.0, 1.0]]).unwrap_err();
+    assert!(matches!(err, Error::DimensionMismatch { expected: 2, got: 1, .. }));
+    let err = Demonstration::from_positions(vec![0.0], vec![[0.0, 0.0]]).unwrap_err();
+    assert!(matches!(err, Error::TooFewPoints { needed: 2, got: 1, .. }));
+    let err = Demonstration::from_positions(vec![0.0, 1.0], vec![[0.0, f64::NAN], [1.0, 1.0]]).unwrap_err();
+    assert!(matches!(err, Error::NonFinite { .. }));
+    let err = Demonstration::from_positions(vec![1.0, 0.5], vec![[0.0, 0.0], [1.0, 1.0]]).unwrap_err();
+    assert!(matches!(err, Error::OutOfRange { value: -0.5, .. }));
 }

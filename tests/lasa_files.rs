@@ -3,21 +3,13 @@
 
 mod support;
 
-use std::io::Write as _;
 use std::path::PathBuf;
 
 use gpmds::lasa::{LasaError, SHAPE_NAMES, parse_lasa};
 use gpmds::mat::MatValue;
-use proptest::prelude::*;
-use proptest::test_runner::{FileFailurePersistence, RngSeed};
-use support::{COMPRESSED, PLAIN, encode_mat, num, record, synthetic_demo, synthetic_lasa};
+use support::{COMPRESSED, PLAIN, encode_mat, fuzz, notice, num, record, synthetic_demo, synthetic_lasa};
 
 const LASA_DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/lasa");
-
-/// Written straight to the process's stderr so it shows even when the harness captures test output.
-fn notice(msg: &str) {
-    let _ = writeln!(std::io::stderr(), "{msg}");
-}
 
 /// Paths of the 30 shape files, or `None` (with a visible notice) when the data set is absent.
 fn lasa_files() -> Option<Vec<(String, PathBuf)>> {
@@ -158,37 +150,18 @@ fn truncated_real_file_is_an_error() {
     }
 }
 
-fn config(cases: u32, seed: u64) -> ProptestConfig {
-    ProptestConfig {
-        cases,
-        rng_seed: RngSeed::Fixed(seed),
-        failure_persistence: Some(Box::new(FileFailurePersistence::Off)),
-        ..ProptestConfig::default()
-    }
+#[test]
+fn mutated_real_file_never_panics() {
+    let Some(files) = lasa_files() else { return };
+    let base = std::fs::read(&files[3].1).unwrap();
+    // Edits within the header, the first variable and the start of the big zlib stream.
+    let c = fuzz("lasa real file", 300, 0x4c41_5341, &base, 3, 4096, |b| parse_lasa("m", b).is_ok());
+    assert!(c.err > 100, "{c:?}");
 }
 
-proptest! {
-    #![proptest_config(config(300, 0x4c41_5341))]
-    /// Random edits of a real file (when present): Ok or a typed error, never a panic.
-    #[test]
-    fn mutated_real_file_never_panics(edits in prop::collection::vec((any::<prop::sample::Index>(), any::<u8>()), 1..4)) {
-        let Some(files) = lasa_files() else { return Ok(()) };
-        let mut bytes = std::fs::read(&files[3].1).unwrap();
-        for (i, b) in &edits {
-            let at = i.index(bytes.len().min(4096)); // the header, tags and early zlib blocks
-            bytes[at] = *b;
-        }
-        let _ = parse_lasa("mutated", &bytes);
-    }
-
-    /// Random edits of a synthetic uncompressed file through the LASA layer.
-    #[test]
-    fn mutated_synthetic_file_never_panics(edits in prop::collection::vec((any::<prop::sample::Index>(), any::<u8>()), 1..6)) {
-        let mut bytes = encode_mat(&synthetic_lasa(2, 5), PLAIN);
-        for (i, b) in &edits {
-            let at = i.index(bytes.len());
-            bytes[at] = *b;
-        }
-        let _ = parse_lasa("mutated", &bytes);
-    }
+#[test]
+fn mutated_synthetic_file_never_panics() {
+    let base = encode_mat(&synthetic_lasa(2, 5), PLAIN);
+    let c = fuzz("lasa synthetic", 300, 0x5359_4e54, &base, 5, usize::MAX, |b| parse_lasa("m", b).is_ok());
+    assert!(c.err > 100, "{c:?}");
 }

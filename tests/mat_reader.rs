@@ -5,9 +5,7 @@
 mod support;
 
 use gpmds::mat::{MAX_DEPTH, MatError, MatValue, NumericClass, read_mat};
-use proptest::prelude::*;
-use proptest::test_runner::{FileFailurePersistence, RngSeed};
-use support::{COMPRESSED, Layout, PLAIN, encode_mat, num, record, synthetic_lasa};
+use support::{COMPRESSED, Layout, PLAIN, encode_mat, fuzz, num, record, synthetic_lasa};
 
 fn assorted() -> Vec<(&'static str, MatValue)> {
     vec![
@@ -249,53 +247,27 @@ fn every_truncation_is_an_error() {
     }
 }
 
-fn config(cases: u32, seed: u64) -> ProptestConfig {
-    ProptestConfig {
-        cases,
-        rng_seed: RngSeed::Fixed(seed),
-        failure_persistence: Some(Box::new(FileFailurePersistence::Off)),
-        ..ProptestConfig::default()
-    }
+#[test]
+fn mutated_plain_files_never_panic() {
+    // Uncompressed: every edit lands on structure or data the reader walks.
+    let base = encode_mat(&synthetic_lasa(2, 5), PLAIN);
+    let c = fuzz("mat plain", 1500, 0x6770_6d64, &base, 5, usize::MAX, |b| read_mat(b).is_ok());
+    assert_eq!(c.ok + c.err, 1500);
+    assert!(c.err > 500, "{c:?}: most random edits of tags should be rejected");
+    assert!(c.ok > 0, "{c:?}: edits of data bytes should still parse");
 }
 
-fn mutate(base: &[u8], edits: &[(prop::sample::Index, u8)]) -> Vec<u8> {
-    let mut bytes = base.to_vec();
-    for (i, b) in edits {
-        let at = i.index(bytes.len());
-        bytes[at] = *b;
-    }
-    bytes
+#[test]
+fn mutated_headers_and_tags_never_panic() {
+    // The first 256 bytes: header, variable tags, array flags, dims, names, length fields.
+    let base = encode_mat(&synthetic_lasa(1, 4), PLAIN);
+    let c = fuzz("mat header+tags", 500, 0x6c61_7361, &base, 3, 256, |b| read_mat(b).is_ok());
+    assert!(c.err > 100, "{c:?}");
 }
 
-proptest! {
-    #![proptest_config(config(1500, 0x6770_6d64))]
-    /// Random byte edits of an uncompressed file (the structure is exposed to every edit): the reader
-    /// returns (Ok or Err) and never panics.
-    #[test]
-    fn mutated_plain_files_never_panic(edits in prop::collection::vec((any::<prop::sample::Index>(), any::<u8>()), 1..6)) {
-        let bytes = mutate(&encode_mat(&synthetic_lasa(2, 5), PLAIN), &edits);
-        let _ = read_mat(&bytes);
-    }
-}
-
-proptest! {
-    #![proptest_config(config(500, 0x6c61_7361))]
-    /// Edits of the tag and length words specifically (the fields most likely to cause huge allocations).
-    #[test]
-    fn mutated_length_fields_never_panic(word in 0usize..64, value in any::<u32>()) {
-        let mut bytes = encode_mat(&synthetic_lasa(1, 4), PLAIN);
-        let at = (128 + word * 4).min(bytes.len() - 4);
-        bytes[at..at + 4].copy_from_slice(&value.to_le_bytes());
-        let _ = read_mat(&bytes);
-    }
-}
-
-proptest! {
-    #![proptest_config(config(1000, 0x7a6c_6962))]
-    /// Random byte edits of a compressed file: zlib errors and corrupted inflated content.
-    #[test]
-    fn mutated_compressed_files_never_panic(edits in prop::collection::vec((any::<prop::sample::Index>(), any::<u8>()), 1..4)) {
-        let bytes = mutate(&encode_mat(&synthetic_lasa(2, 5), COMPRESSED), &edits);
-        let _ = read_mat(&bytes);
-    }
+#[test]
+fn mutated_compressed_files_never_panic() {
+    let base = encode_mat(&synthetic_lasa(2, 5), COMPRESSED);
+    let c = fuzz("mat compressed", 1000, 0x7a6c_6962, &base, 3, usize::MAX, |b| read_mat(b).is_ok());
+    assert!(c.err > 500, "{c:?}: zlib checksums should catch most edits");
 }

@@ -1,7 +1,12 @@
 //! Test-only MAT-file writer and synthetic LASA-like data (never derived from the real data set).
 #![allow(dead_code)]
 
+use std::cell::Cell;
+use std::io::Write as _;
+
 use gpmds::mat::{MatValue, NumericClass};
+use proptest::prelude::*;
+use proptest::test_runner::{Config, FileFailurePersistence, RngSeed, TestRunner};
 
 /// Byte order and compression of a synthetic file.
 #[derive(Clone, Copy, Debug)]
@@ -208,4 +213,59 @@ pub fn synthetic_demo(k: usize, n: usize) -> MatValue {
 pub fn synthetic_lasa(k: usize, n: usize) -> Vec<(&'static str, MatValue)> {
     let demos: Vec<MatValue> = (0..k).map(|i| synthetic_demo(i, n)).collect();
     vec![("dt", num(&[1, 1], vec![0.01])), ("demos", MatValue::Cell { dims: vec![1, k], items: demos })]
+}
+
+/// Written straight to the process's stderr so it shows even when the harness captures test output.
+pub fn notice(msg: &str) {
+    let _ = writeln!(std::io::stderr(), "{msg}");
+}
+
+/// Outcome counts of a mutation run.
+#[derive(Debug, Clone, Copy)]
+pub struct FuzzCounts {
+    pub ok: usize,
+    pub err: usize,
+}
+
+/// Runs `cases` seeded mutations of `base` (1..=max_edits random byte overwrites within the first
+/// `window` bytes) through `parse`, which returns whether the input was accepted. A panic inside `parse`
+/// fails the run (proptest reports it with the minimal edit list). Returns how many inputs were
+/// accepted and rejected.
+pub fn fuzz(
+    label: &str,
+    cases: u32,
+    seed: u64,
+    base: &[u8],
+    max_edits: usize,
+    window: usize,
+    parse: impl Fn(&[u8]) -> bool,
+) -> FuzzCounts {
+    let config = Config {
+        cases,
+        rng_seed: RngSeed::Fixed(seed),
+        failure_persistence: Some(Box::new(FileFailurePersistence::Off)),
+        ..Config::default()
+    };
+    let mut runner = TestRunner::new(config);
+    let (ok, err) = (Cell::new(0usize), Cell::new(0usize));
+    let window = window.min(base.len());
+    let edits = prop::collection::vec((0..window, any::<u8>()), 1..=max_edits);
+    let result = runner.run(&edits, |edits| {
+        let mut bytes = base.to_vec();
+        for (at, b) in edits {
+            bytes[at] = b;
+        }
+        let counter = if parse(&bytes) { &ok } else { &err };
+        counter.set(counter.get() + 1);
+        Ok(())
+    });
+    if let Err(e) = result {
+        panic!("{label}: {e}");
+    }
+    let counts = FuzzCounts { ok: ok.get(), err: err.get() };
+    notice(&format!(
+        "{label}: {} mutated inputs, {} accepted, {} rejected, 0 panics",
+        cases, counts.ok, counts.err
+    ));
+    counts
 }
