@@ -244,6 +244,7 @@ fn every_truncation_is_an_error() {
         let first = encode_mat(&vars[..1], layout).len();
         let checked = check_all_prefixes(&bytes, &[128, first]);
         assert_eq!(checked, bytes.len());
+        support::notice(&format!("mat truncation ({layout:?}): {checked} cut points, 0 panics"));
     }
 }
 
