@@ -2,16 +2,21 @@
 //!
 //! (crate docs are written in full with the model; see README.md meanwhile)
 
+pub mod cholesky;
+pub mod demo_csv;
 pub mod demonstration;
 pub mod dynamics;
 pub mod error;
-pub mod modulation;
-
-pub use error::{Error, Result};
-pub mod cholesky;
 pub mod gp;
 pub mod guards;
 pub mod kernel;
+pub mod lasa;
+pub mod mat;
+pub mod metrics;
 pub mod model;
+pub mod modulation;
+pub mod recorded;
 pub mod selection;
 pub mod spatial;
+
+pub use error::{Error, Result};
