@@ -9,6 +9,7 @@ pub mod dynamics;
 pub mod error;
 pub mod gp;
 pub mod guards;
+pub mod io;
 pub mod kernel;
 pub mod lasa;
 pub mod mat;
@@ -17,6 +18,7 @@ pub mod model;
 pub mod modulation;
 pub mod recorded;
 pub mod selection;
+pub mod session;
 pub mod spatial;
 
 pub use error::{Error, Result};

@@ -1,0 +1,383 @@
+//! The front the app (or a script) drives: strokes in, decisions out, undo/redo, save/load.
+//!
+//! A session is a base model plus a history of operations (strokes, point deletions, clears). The
+//! model is always the result of replaying the history on a fresh model: selection is deterministic,
+//! so a replay reproduces every decision. Undoing the last stroke truncates the GP (exact, O(M^2));
+//! anything else (an undo past a prune or a deletion, a new base system) replays.
+
+use serde::{Deserialize, Serialize};
+
+use crate::demonstration::{CheckedDemoParams, DemoParams, StrokeBuilder, TrainingPair};
+use crate::dynamics::BaseDynamics;
+use crate::error::{Error, Result};
+use crate::io::{check_header, parse_json};
+use crate::model::{GpMds, ModelSettings};
+use crate::selection::Decision;
+
+/// Format tag of session files.
+pub const SESSION_FORMAT: &str = "gpmds-session";
+/// Session-file version this build writes and reads.
+pub const SESSION_VERSION: u32 = 1;
+
+/// One edit of the training data.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Operation {
+    /// A demonstrated stroke: its training pairs in order.
+    Stroke(Vec<TrainingPair>),
+    /// Removal of the GP training point with this index.
+    DeletePoint(usize),
+    /// Removal of everything before it.
+    Clear,
+}
+
+/// Every offered sample, for display: where, what was demonstrated, and the decision.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PointRecord {
+    /// Position.
+    pub x: Vec<f64>,
+    /// Demonstrated velocity.
+    pub xdot: Vec<f64>,
+    /// Selection outcome.
+    pub decision: Decision,
+    /// Current row in the GP training set, if it is (still) in it.
+    pub gp_index: Option<usize>,
+}
+
+/// Counts for a status line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Counts {
+    /// Samples offered.
+    pub collected: usize,
+    /// Samples currently in the GP.
+    pub selected: usize,
+    /// Samples rejected by the criterion, the guards or the outlier test.
+    pub rejected: usize,
+}
+
+#[derive(Debug, Clone)]
+struct ActiveStroke {
+    builder: StrokeBuilder,
+    pairs: Vec<TrainingPair>,
+    gp_len_before: usize,
+    points_before: usize,
+    pruned: bool,
+}
+
+/// Bookkeeping for an applied stroke, so that undoing it can truncate instead of replaying.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Applied {
+    gp_len_before: usize,
+    points_before: usize,
+    truncatable: bool,
+}
+
+/// On-disk form of a session.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SessionFile {
+    /// Always [`SESSION_FORMAT`].
+    pub format: String,
+    /// Always [`SESSION_VERSION`].
+    pub version: u32,
+    /// Original dynamics.
+    pub base: BaseDynamics,
+    /// Model settings.
+    pub settings: ModelSettings,
+    /// Stroke processing.
+    pub demo: DemoParams,
+    /// History, oldest first.
+    pub operations: Vec<Operation>,
+}
+
+/// See the module docs.
+#[derive(Debug, Clone)]
+pub struct Session {
+    model: GpMds,
+    demo: CheckedDemoParams,
+    history: Vec<(Operation, Applied)>,
+    redo: Vec<Operation>,
+    points: Vec<PointRecord>,
+    active: Option<ActiveStroke>,
+}
+
+impl Session {
+    /// An empty session.
+    pub fn new(base: BaseDynamics, settings: ModelSettings, demo: DemoParams) -> Result<Self> {
+        Ok(Self {
+            model: GpMds::new(base, settings)?,
+            demo: demo.check()?,
+            history: Vec::new(),
+            redo: Vec::new(),
+            points: Vec::new(),
+            active: None,
+        })
+    }
+
+    /// The current model.
+    pub fn model(&self) -> &GpMds {
+        &self.model
+    }
+
+    /// Every offered sample, oldest first.
+    pub fn points(&self) -> &[PointRecord] {
+        &self.points
+    }
+
+    /// Stroke processing parameters.
+    pub fn demo_params(&self) -> &DemoParams {
+        self.demo.params()
+    }
+
+    /// Collected / selected / rejected.
+    pub fn counts(&self) -> Counts {
+        let selected = self.points.iter().filter(|p| p.gp_index.is_some()).count();
+        let rejected = self.points.iter().filter(|p| !p.decision.accepted).count();
+        Counts { collected: self.points.len(), selected, rejected }
+    }
+
+    /// True while a stroke is being drawn.
+    pub fn stroke_active(&self) -> bool {
+        self.active.is_some()
+    }
+
+    /// Number of operations that can be undone / redone.
+    pub fn history_depth(&self) -> (usize, usize) {
+        (self.history.len(), self.redo.len())
+    }
+
+    /// Starts a stroke (ending any active one).
+    pub fn begin_stroke(&mut self) -> Result<()> {
+        self.end_stroke();
+        self.model.begin_stroke();
+        self.active = Some(ActiveStroke {
+            builder: StrokeBuilder::new(self.model.modulation().dim(), &self.demo)?,
+            pairs: Vec::new(),
+            gp_len_before: self.model.len(),
+            points_before: self.points.len(),
+            pruned: false,
+        });
+        Ok(())
+    }
+
+    /// Feeds one pen sample (time in seconds, position). New training pairs are offered to the model at
+    /// once; returns how many points were added to [`Session::points`]. A bad sample (NaN, time going
+    /// backwards, wrong length) is an error and changes nothing. Without an active stroke, one starts.
+    pub fn push_sample(&mut self, t: f64, x: &[f64]) -> Result<usize> {
+        if self.active.is_none() {
+            self.begin_stroke()?;
+        }
+        let Some(active) = self.active.as_mut() else { return Ok(0) };
+        let mut fresh = Vec::new();
+        active.builder.push(t, x, &mut fresh)?;
+        self.offer_pairs(fresh)
+    }
+
+    fn offer_pairs(&mut self, pairs: Vec<TrainingPair>) -> Result<usize> {
+        let mut added = 0;
+        for pair in pairs {
+            let decision = self.model.offer(&pair.x, &pair.xdot)?;
+            self.record(&pair, decision);
+            if let Some(active) = self.active.as_mut() {
+                active.pruned |= decision.pruned.is_some();
+                active.pairs.push(pair);
+            }
+            added += 1;
+        }
+        Ok(added)
+    }
+
+    fn record(&mut self, pair: &TrainingPair, decision: Decision) {
+        if let Some(removed) = decision.pruned {
+            self.forget_gp_index(removed);
+        }
+        let gp_index = decision.accepted.then(|| self.model.len() - 1);
+        self.points.push(PointRecord { x: pair.x.clone(), xdot: pair.xdot.clone(), decision, gp_index });
+    }
+
+    fn forget_gp_index(&mut self, removed: usize) {
+        for p in &mut self.points {
+            p.gp_index = match p.gp_index {
+                Some(i) if i == removed => None,
+                Some(i) if i > removed => Some(i - 1),
+                other => other,
+            };
+        }
+    }
+
+    /// Ends the active stroke (flushing its last samples) and records it in the history; returns the
+    /// number of points added by the flush. A stroke that produced no pairs leaves no history entry.
+    pub fn end_stroke(&mut self) -> usize {
+        let Some(active) = self.active.as_ref() else { return 0 };
+        let mut tail = Vec::new();
+        active.builder.clone().finish(&mut tail);
+        let (gp_len_before, points_before) = (active.gp_len_before, active.points_before);
+        // The builder validated every sample, so offering its pairs cannot fail.
+        let added = self.offer_pairs(tail).unwrap_or(0);
+        let Some(active) = self.active.take() else { return added };
+        if !active.pairs.is_empty() {
+            let applied = Applied { gp_len_before, points_before, truncatable: !active.pruned };
+            self.history.push((Operation::Stroke(active.pairs), applied));
+            self.redo.clear();
+        }
+        added
+    }
+
+    /// Offers a whole demonstration (e.g. from a file) as one stroke.
+    pub fn add_pairs(&mut self, pairs: Vec<TrainingPair>) -> Result<usize> {
+        self.end_stroke();
+        self.apply(Operation::Stroke(pairs))
+    }
+
+    /// Deletes GP training point `gp_index` (undoable).
+    pub fn delete_point(&mut self, gp_index: usize) -> Result<()> {
+        self.end_stroke();
+        if gp_index >= self.model.len() {
+            return Err(Error::IndexOutOfBounds { index: gp_index, len: self.model.len() });
+        }
+        self.apply(Operation::DeletePoint(gp_index)).map(|_| ())
+    }
+
+    /// Removes all training data (undoable).
+    pub fn clear(&mut self) -> Result<()> {
+        self.end_stroke();
+        self.apply(Operation::Clear).map(|_| ())
+    }
+
+    /// Applies an operation as a new history entry (clears the redo stack).
+    fn apply(&mut self, op: Operation) -> Result<usize> {
+        let applied = self.replay_one(&op)?;
+        self.history.push((op, applied));
+        self.redo.clear();
+        Ok(self.points.len() - applied.points_before)
+    }
+
+    fn replay_one(&mut self, op: &Operation) -> Result<Applied> {
+        let gp_len_before = self.model.len();
+        let points_before = self.points.len();
+        match op {
+            Operation::Stroke(pairs) => {
+                self.model.begin_stroke();
+                let mut pruned = false;
+                for pair in pairs {
+                    let decision = self.model.offer(&pair.x, &pair.xdot)?;
+                    pruned |= decision.pruned.is_some();
+                    self.record(pair, decision);
+                }
+                Ok(Applied { gp_len_before, points_before, truncatable: !pruned })
+            }
+            Operation::DeletePoint(i) => {
+                self.model.remove_point(*i)?;
+                self.forget_gp_index(*i);
+                Ok(Applied { gp_len_before, points_before, truncatable: false })
+            }
+            Operation::Clear => {
+                self.model.clear();
+                for p in &mut self.points {
+                    p.gp_index = None;
+                }
+                Ok(Applied { gp_len_before, points_before, truncatable: false })
+            }
+        }
+    }
+
+    /// Undoes the last operation; false if there is none.
+    pub fn undo(&mut self) -> Result<bool> {
+        self.end_stroke();
+        let Some((op, applied)) = self.history.pop() else { return Ok(false) };
+        if applied.truncatable {
+            self.model.truncate(applied.gp_len_before);
+            self.points.truncate(applied.points_before);
+        } else {
+            self.replay_all(self.model.base().clone())?;
+        }
+        self.redo.push(op);
+        Ok(true)
+    }
+
+    /// Redoes the last undone operation; false if there is none.
+    pub fn redo(&mut self) -> Result<bool> {
+        self.end_stroke();
+        let Some(op) = self.redo.pop() else { return Ok(false) };
+        let applied = self.replay_one(&op)?;
+        self.history.push((op, applied));
+        Ok(true)
+    }
+
+    /// Rebuilds the model over `base` from the history (targets depend on the base). O(sum of adds).
+    /// On error the session is unchanged.
+    fn replay_all(&mut self, base: BaseDynamics) -> Result<()> {
+        let mut fresh = Session::new(base, *self.model.settings(), *self.demo.params())?;
+        for (op, _) in &self.history {
+            let applied = fresh.replay_one(op)?;
+            fresh.history.push((op.clone(), applied));
+        }
+        fresh.redo = std::mem::take(&mut self.redo);
+        *self = fresh;
+        Ok(())
+    }
+
+    /// Switches the original dynamics and re-derives every target by replaying the history.
+    pub fn set_base(&mut self, base: BaseDynamics) -> Result<()> {
+        self.end_stroke();
+        self.replay_all(base)
+    }
+
+    /// New model settings. GP hyperparameters refactor; selection and guards apply to future samples
+    /// unless `reselect` is true, in which case the whole history is judged again by replay.
+    pub fn set_settings(&mut self, settings: ModelSettings, reselect: bool) -> Result<()> {
+        self.end_stroke();
+        if reselect {
+            let mut fresh = self.clone();
+            fresh.model = GpMds::new(self.model.base().clone(), settings)?;
+            fresh.replay_all(self.model.base().clone())?;
+            *self = fresh;
+            Ok(())
+        } else {
+            self.model.set_settings(settings)
+        }
+    }
+
+    /// New stroke-processing parameters (apply to the next strokes).
+    pub fn set_demo_params(&mut self, demo: DemoParams) -> Result<()> {
+        self.demo = demo.check()?;
+        Ok(())
+    }
+
+    /// The session as a file.
+    pub fn to_file(&self) -> SessionFile {
+        SessionFile {
+            format: SESSION_FORMAT.to_owned(),
+            version: SESSION_VERSION,
+            base: self.model.base().clone(),
+            settings: *self.model.settings(),
+            demo: *self.demo.params(),
+            operations: self.history.iter().map(|(op, _)| op.clone()).collect(),
+        }
+    }
+
+    /// Compact JSON of [`Session::to_file`].
+    pub fn to_json(&self) -> String {
+        serde_json::to_string(&self.to_file()).unwrap_or_default()
+    }
+
+    /// Validates and replays a session file. O(replay).
+    pub fn from_file(file: SessionFile) -> Result<Self> {
+        check_header(&file.format, SESSION_FORMAT, file.version, SESSION_VERSION)?;
+        let mut session = Session::new(file.base, file.settings, file.demo)?;
+        for (i, op) in file.operations.into_iter().enumerate() {
+            let applied =
+                session.replay_one(&op).map_err(|e| Error::Format(format!("operation {i}: {e}")))?;
+            session.history.push((op, applied));
+        }
+        Ok(session)
+    }
+
+    /// Parses JSON written by [`Session::to_json`]. A bad file is an error; nothing else changes.
+    pub fn from_json(text: &str) -> Result<Self> {
+        Self::from_file(parse_json(text)?)
+    }
+}
+
+#[cfg(test)]
+mod tests;

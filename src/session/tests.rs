@@ -1,0 +1,137 @@
+use super::*;
+use crate::dynamics::{Dynamics, LinearDynamics, Preset, PresetDynamics};
+use crate::model::{Budget, PruneRule};
+
+fn session() -> Session {
+    let base = BaseDynamics::Linear(LinearDynamics::planar(1.0, 0.3, [0.0, 0.0]).unwrap());
+    Session::new(base, ModelSettings::default(), DemoParams::default()).unwrap()
+}
+
+/// Draws an arc from `start` at angle `heading` sampled at 60 Hz.
+fn draw(s: &mut Session, start: [f64; 2], heading: f64, t0: f64) {
+    s.begin_stroke().unwrap();
+    for k in 0..50 {
+        let t = t0 + k as f64 / 60.0;
+        let h = heading + 0.01 * k as f64;
+        s.push_sample(t, &[start[0] + 0.6 * (t - t0) * h.cos(), start[1] + 0.6 * (t - t0) * h.sin()])
+            .unwrap();
+    }
+    s.end_stroke();
+}
+
+fn probe(s: &Session) -> Vec<Vec<f64>> {
+    [[0.2, 0.5], [-0.4, 0.1], [0.6, -0.6], [0.0, 0.3]].iter().map(|x| s.model().velocity(x)).collect()
+}
+
+#[test]
+fn strokes_stream_into_the_model_and_undo_redo_are_exact() {
+    let mut s = session();
+    let empty = probe(&s);
+    draw(&mut s, [-0.6, 0.4], 0.0, 0.0);
+    let one = probe(&s);
+    let c = s.counts();
+    assert!(
+        c.collected > 20 && c.selected > 0 && c.rejected > 0 && c.selected + c.rejected == c.collected,
+        "{c:?}"
+    );
+    assert_ne!(one, empty);
+    draw(&mut s, [0.5, -0.5], 2.0, 2.0);
+    let two = probe(&s);
+    assert_ne!(two, one);
+    assert!(s.undo().unwrap());
+    assert_eq!(probe(&s), one);
+    assert!(s.undo().unwrap());
+    assert_eq!(probe(&s), empty);
+    assert_eq!(s.counts(), Counts::default());
+    assert!(!s.undo().unwrap());
+    assert!(s.redo().unwrap() && s.redo().unwrap());
+    assert_eq!(probe(&s), two);
+    assert!(!s.redo().unwrap());
+}
+
+#[test]
+fn undo_after_pruning_and_deletion_replays_exactly() {
+    let base = BaseDynamics::Preset(PresetDynamics::new(Preset::Spiral, [0.0, 0.0]).unwrap());
+    let settings = ModelSettings {
+        budget: Some(Budget { max_points: 8, rule: PruneRule::OldestNearby }),
+        ..ModelSettings::default()
+    };
+    let mut s = Session::new(base, settings, DemoParams::default()).unwrap();
+    draw(&mut s, [-0.6, 0.4], 0.0, 0.0);
+    let before = probe(&s);
+    let len_before = s.model().len();
+    draw(&mut s, [-0.6, 0.45], 0.1, 2.0);
+    assert!(s.model().len() <= 8);
+    s.undo().unwrap();
+    assert_eq!(probe(&s), before);
+    assert_eq!(s.model().len(), len_before);
+    s.delete_point(0).unwrap();
+    assert_eq!(s.model().len(), len_before - 1);
+    assert!(s.points().iter().all(|p| p.gp_index.is_none_or(|i| i < s.model().len())));
+    s.undo().unwrap();
+    assert_eq!(probe(&s), before);
+    s.clear().unwrap();
+    assert_eq!(s.model().len(), 0);
+    s.undo().unwrap();
+    assert_eq!(probe(&s), before);
+    assert!(s.delete_point(99).is_err());
+}
+
+#[test]
+fn bad_samples_change_nothing() {
+    let mut s = session();
+    draw(&mut s, [-0.6, 0.4], 0.0, 0.0);
+    s.begin_stroke().unwrap();
+    s.push_sample(10.0, &[0.1, 0.1]).unwrap();
+    let before = (s.counts(), probe(&s));
+    assert!(s.push_sample(f64::NAN, &[0.1, 0.2]).is_err());
+    assert!(s.push_sample(10.5, &[f64::INFINITY, 0.2]).is_err());
+    assert!(s.push_sample(9.0, &[0.1, 0.2]).is_err());
+    assert!(s.push_sample(11.0, &[0.1]).is_err());
+    assert_eq!((s.counts(), probe(&s)), before);
+    // A stroke of one repeated point produces no pairs and no history entry.
+    s.end_stroke();
+    let depth = s.history_depth();
+    s.begin_stroke().unwrap();
+    for k in 0..10 {
+        s.push_sample(20.0 + k as f64 * 0.01, &[0.3, 0.3]).unwrap();
+    }
+    s.end_stroke();
+    assert_eq!(s.history_depth(), depth);
+}
+
+#[test]
+fn save_load_round_trip_and_corrupt_files() {
+    let mut s = session();
+    draw(&mut s, [-0.6, 0.4], 0.0, 0.0);
+    draw(&mut s, [0.5, -0.5], 2.0, 2.0);
+    s.delete_point(1).unwrap();
+    let text = s.to_json();
+    let back = Session::from_json(&text).unwrap();
+    assert_eq!(probe(&back), probe(&s));
+    assert_eq!(back.counts(), s.counts());
+    assert_eq!(back.to_json(), text);
+    for bad in [
+        text.replace(SESSION_FORMAT, "nope"),
+        text.replace("\"version\":1", "\"version\":2"),
+        text[..text.len() - 10].to_owned(),
+        text.replace("\"delete_point\":1", "\"delete_point\":100000"),
+        String::new(),
+    ] {
+        assert!(Session::from_json(&bad).is_err());
+    }
+}
+
+#[test]
+fn changing_the_base_rederives_targets() {
+    let mut s = session();
+    draw(&mut s, [-0.6, 0.4], 0.0, 0.0);
+    let base = BaseDynamics::Preset(PresetDynamics::new(Preset::Bend, [0.0, 0.0]).unwrap());
+    s.set_base(base.clone()).unwrap();
+    assert_eq!(s.model().base(), &base);
+    // The reshaped flow still follows the stroke direction (+x) on the stroke.
+    let v = s.model().velocity(&[-0.3, 0.4]);
+    assert!(v[0] > 0.0 && v[0].abs() > 3.0 * v[1].abs(), "{v:?}");
+    assert!(s.undo().unwrap());
+    assert_eq!(s.model().len(), 0);
+}
