@@ -1,7 +1,7 @@
 //! Stability guards applied to the GP's raw prediction before it modulates the flow.
 //!
 //! 1. **Speed floor.** The effective speed factor `s = 1 + kappa` goes through the C^1, monotone floor
-//!    `g(s) = s` for `s >= 2 f`, `g(s) = f + f exp((s - 2 f) / f)` below, so `g(s) > f > 0` always and the
+//!    `g(s) = s` for `s >= 2 f`, `g(s) = f + f exp((s - 2 f) / f)` below, so `g(s) >= f > 0` always (strictly above `f` in exact arithmetic) and the
 //!    modulation `M = g(s) R` is invertible.
 //! 2. **Attractor blend.** `theta_eff = beta(|x - x*|) theta_hat` with `beta` a smoothstep rising from 0
 //!    at `blend_inner` to 1 at `blend_outer`: inside `blend_inner`, `M = I` exactly, so the reshaped
@@ -94,7 +94,7 @@ mod tests {
         for i in 0..400 {
             let s = -10.0 + i as f64 * 0.03;
             let v = g.floor_speed(s);
-            assert!(v > f && v >= prev);
+            assert!(v >= f && v >= prev);
             prev = v;
         }
     }
@@ -110,7 +110,7 @@ mod tests {
         assert_eq!(theta, [1.0, 0.5]);
         let mut theta = [1.0, -5.0];
         g.apply(&mut theta, 1.0);
-        assert!(theta[1] > -1.0 + g.speed_floor);
+        assert!(theta[1] >= -1.0 + g.speed_floor);
         assert!(GuardParams { blend_outer: 0.01, ..g }.check().is_err());
         assert!(GuardParams { speed_floor: 0.0, ..g }.check().is_err());
     }

@@ -54,7 +54,7 @@ mod tests {
     fn kernel_matches_its_definition_and_the_cutoff_bound() {
         let k = SquaredExponential { length_scale: 0.5, signal_var: 4.0 };
         assert_eq!(k.eval(&[1.0, 2.0], &[1.0, 2.0]), 4.0);
-        let expected = 4.0 * (-(0.09 + 0.16) / (2.0 * 0.25) as f64).exp();
+        let expected = 4.0 * (-(0.09f64 + 0.16) / 0.5).exp();
         assert!((k.eval(&[0.0, 0.0], &[0.3, 0.4]) - expected).abs() < 1e-15);
         let eps = 1e-6;
         let r = k.cutoff_radius(eps);

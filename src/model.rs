@@ -93,23 +93,28 @@ impl ModelSettings {
         self.gp.check()?;
         self.selection.check()?;
         self.guards.check()?;
-        if let Some(b) = self.budget {
-            if b.max_points == 0 || b.max_points > 1_000_000 {
-                return Err(Error::OutOfRange {
-                    what: "max_points",
-                    value: b.max_points as f64,
-                    allowed: "1..=1e6",
-                });
-            }
+        if let Some(b) = self.budget
+            && (b.max_points == 0 || b.max_points > 1_000_000)
+        {
+            return Err(Error::OutOfRange {
+                what: "max_points",
+                value: b.max_points as f64,
+                allowed: "1..=1e6",
+            });
         }
-        if let Some(o) = self.outliers {
-            if o.window < 3 || o.window > 1000 || !(o.max_angle > 0.0) || !(o.max_log_speed > 0.0) {
-                return Err(Error::OutOfRange {
-                    what: "outlier params",
-                    value: o.window as f64,
-                    allowed: "window 3..=1000, positive tolerances",
-                });
-            }
+        if let Some(o) = self.outliers
+            && (o.window < 3
+                || o.window > 1000
+                || o.max_angle.is_nan()
+                || o.max_angle <= 0.0
+                || o.max_log_speed.is_nan()
+                || o.max_log_speed <= 0.0)
+        {
+            return Err(Error::OutOfRange {
+                what: "outlier params",
+                value: o.window as f64,
+                allowed: "window 3..=1000, positive tolerances",
+            });
         }
         if !(self.min_speed > 0.0 && self.min_speed.is_finite()) {
             return Err(Error::OutOfRange {

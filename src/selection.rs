@@ -32,15 +32,15 @@ impl Default for SelectionParams {
 impl SelectionParams {
     /// Validates: `J1_max` finite and `>= 0`, `J2_max` in `[0, pi]`.
     pub fn check(self) -> Result<Self> {
-        if let Some(j1) = self.j1_max {
-            if !(j1.is_finite() && j1 >= 0.0) {
-                return Err(Error::OutOfRange { what: "j1_max", value: j1, allowed: "finite and >= 0" });
-            }
+        if let Some(j1) = self.j1_max
+            && !(j1.is_finite() && j1 >= 0.0)
+        {
+            return Err(Error::OutOfRange { what: "j1_max", value: j1, allowed: "finite and >= 0" });
         }
-        if let Some(j2) = self.j2_max {
-            if !(0.0..=std::f64::consts::PI).contains(&j2) {
-                return Err(Error::OutOfRange { what: "j2_max", value: j2, allowed: "0 <= j2_max <= pi" });
-            }
+        if let Some(j2) = self.j2_max
+            && !(0.0..=std::f64::consts::PI).contains(&j2)
+        {
+            return Err(Error::OutOfRange { what: "j2_max", value: j2, allowed: "0 <= j2_max <= pi" });
         }
         Ok(self)
     }

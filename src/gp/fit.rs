@@ -182,10 +182,10 @@ impl HyperparameterFit {
                 .zip(&bounds)
                 .map(|(t, (lo, hi))| logit((t.ln() - lo) / (hi - lo)))
                 .collect();
-            if let Ok((cost, _)) = objective.eval(&u) {
-                if best.as_ref().is_none_or(|(_, c)| cost < *c) {
-                    best = Some((u, cost));
-                }
+            if let Ok((cost, _)) = objective.eval(&u)
+                && best.as_ref().is_none_or(|(_, c)| cost < *c)
+            {
+                best = Some((u, cost));
             }
         }
         let Some((u, cost)) = best else {
@@ -224,13 +224,14 @@ impl HyperparameterFit {
             let iters = state.get_iter();
             converged = iters < budget;
             self.report.iterations += iters.max(1);
-            if let (Some(best), cost) = (state.get_best_param(), state.get_best_cost()) {
-                if -cost >= before {
-                    self.u = best.clone();
-                    self.report.log_likelihood = -cost;
-                    self.report.params =
-                        result.problem.problem.as_ref().map_or(self.report.params, |p| p.params(best));
-                }
+            let cost = state.get_best_cost();
+            if let Some(best) = state.get_best_param()
+                && -cost >= before
+            {
+                self.u = best.clone();
+                self.report.log_likelihood = -cost;
+                self.report.params =
+                    result.problem.problem.as_ref().map_or(self.report.params, |p| p.params(best));
             }
         } else {
             self.report.iterations += budget;

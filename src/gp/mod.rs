@@ -235,8 +235,7 @@ impl GaussianProcess {
         pushed?;
         let d = self.chol.diag(m);
         let cols = self.cols();
-        for col in 0..cols {
-            let rhs = if col < self.output_dim { y[col] } else { 1.0 };
+        for (col, rhs) in y.iter().copied().chain([1.0]).enumerate() {
             let s: f64 = l.iter().enumerate().map(|(i, li)| li * self.z[i * cols + col]).sum();
             self.z.push((rhs - s) / d);
         }
@@ -384,7 +383,7 @@ impl GaussianProcess {
 
     /// Exact predictions at many points (row-major N x D). O(N M^2).
     pub fn predict_batch(&self, xs: &[f64]) -> Result<Vec<Prediction>> {
-        if xs.len() % self.input_dim != 0 {
+        if !xs.len().is_multiple_of(self.input_dim) {
             return Err(Error::DimensionMismatch {
                 what: "GP batch input",
                 expected: xs.len().div_ceil(self.input_dim) * self.input_dim,

@@ -36,7 +36,7 @@ fn the_flow_bends_along_a_stroke_and_is_unchanged_far_away_and_at_the_attractor(
     for (x, v) in stroke_samples() {
         accepted += usize::from(model.offer(&x, &v).unwrap().accepted);
     }
-    assert!(accepted >= 3 && accepted < 60, "accepted {accepted}");
+    assert!((3..60).contains(&accepted), "accepted {accepted}");
     let v = model.velocity(&[0.0, 0.5]);
     let cos = v[0] / norm(&v);
     assert!(cos > 0.95, "flow at the stroke {v:?}");
