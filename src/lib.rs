@@ -1,6 +1,61 @@
 //! # gpmds — Gaussian Process Modulated Dynamical Systems
 //!
-//! (crate docs are written in full with the model; see README.md meanwhile)
+//! A motion plan is a stable dynamical system `xdot = f(x)` with one attractor `x*`
+//! ([`dynamics`]). GP-MDS reshapes it locally from demonstrations:
+//!
+//! ```text
+//! xdot = M(x) f(x),    M(x) = (1 + kappa(x)) R(x)
+//! ```
+//!
+//! with `R` a rotation: in 2-D `theta = (phi, kappa)`, in 3-D `theta = (r, kappa)` with `r` an
+//! axis-angle vector ([`modulation`]). Every demonstrated sample `(x, xdot)` yields a target `theta`
+//! by comparing `xdot` with `f(x)`; a Gaussian Process with the squared-exponential kernel
+//! `k(x, x') = sigma_f^2 exp(-|x - x'|^2 / (2 l^2))` and noise variance `sigma_n^2` regresses
+//! `theta(x)` ([`gp`]). Learning is incremental: a sample enters the GP only if the current GP
+//! predicts it badly, `J1 = |kappa - kappa_hat| / (1 + kappa) > J1_max` or
+//! `J2 = min_k |phi - phi_hat + 2 k pi| > J2_max` ([`selection`]); adding costs O(M^2), never a refactor.
+//!
+//! ## Layers
+//! * numerics: [`kernel`], [`cholesky`] (packed, growable factor), [`gp`] (incremental GP, likelihood,
+//!   hyperparameter fit, grid evaluation), [`spatial`] (cut-off index);
+//! * GP-MDS: [`modulation`], [`selection`], [`guards`], [`model`] ([`model::GpMds`] implements
+//!   [`dynamics::Dynamics`] with the reshaped flow), [`session`] (strokes, undo/redo, save/load), [`io`];
+//! * demonstrations and data: [`demonstration`] (pen samples to `(x, xdot)`), [`recorded`], [`lasa`],
+//!   [`mat`], [`demo_csv`], [`metrics`].
+//!
+//! ## What is guaranteed, and what is not
+//! * **A single equilibrium.** The speed factor is floored, `1 + kappa_eff >= speed_floor > 0`, and a
+//!   rotation is invertible, so `M(x)` has full rank everywhere and `M(x) f(x) = 0` exactly where
+//!   `f(x) = 0`: at `x*` only (the base systems here have no other zero).
+//! * **Local asymptotic stability of `x*`.** Within `blend_inner` of `x*` the modulation is blended to
+//!   the identity (`M = I` exactly), so the reshaped system equals `f` there and inherits its stability;
+//!   samples inside that ball are not used.
+//! * **Boundedness / unchanged far field.** The GP mean decays with the kernel: beyond the cut-off radius
+//!   `l sqrt(2 ln(1/eps))` of every training point the fast path returns `theta = 0` and `M = I` exactly,
+//!   so far from the data the motion is the original one, and trajectories that leave the data's
+//!   neighbourhood stay governed by the stable `f`.
+//! * **Not guaranteed: global convergence.** Strokes that circle the attractor can create limit cycles
+//!   (a closed orbit on which `M f` keeps turning); the rotation angle is also only defined modulo `2 pi`,
+//!   so strokes that wind repeatedly around the same region are ambiguous. Use the rollout diagnostic
+//!   (`stability::diagnose`) to find starts that do not reach the attractor, with the reason.
+//!
+//! ## Example
+//! ```
+//! use gpmds::dynamics::{BaseDynamics, Dynamics, LinearDynamics};
+//! use gpmds::model::{GpMds, ModelSettings};
+//!
+//! let base = BaseDynamics::Linear(LinearDynamics::planar(1.0, 0.0, [0.0, 0.0])?);
+//! let mut model = GpMds::new(base, ModelSettings::default())?;
+//! for k in 0..40 {
+//!     // A corrective stroke: move right along y = 0.5 at speed 0.8.
+//!     let decision = model.offer(&[-0.4 + 0.02 * k as f64, 0.5], &[0.8, 0.0])?;
+//!     let _ = (decision.accepted, decision.j1, decision.j2, decision.reason);
+//! }
+//! let v = model.velocity(&[0.0, 0.5]);
+//! assert!(v[0] > 0.7);
+//! assert_eq!(model.velocity(&[-2.0, -2.0]), vec![2.0, 2.0]); // unchanged far away
+//! # Ok::<(), gpmds::Error>(())
+//! ```
 
 pub mod cholesky;
 pub mod demo_csv;
