@@ -202,6 +202,8 @@ pub enum BaseDynamics {
     Linear(LinearDynamics),
     /// A nonlinear 2-D preset.
     Preset(PresetDynamics),
+    /// A learned SEDS model (stable by construction, validated on load).
+    Seds(crate::seds::Seds),
 }
 
 impl BaseDynamics {
@@ -209,6 +211,7 @@ impl BaseDynamics {
         match self {
             BaseDynamics::Linear(d) => d,
             BaseDynamics::Preset(d) => d,
+            BaseDynamics::Seds(d) => d,
         }
     }
 }

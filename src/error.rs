@@ -88,6 +88,14 @@ pub enum Error {
         /// Version this build reads.
         supported: u32,
     },
+    /// A mixture component lost (almost) all its weight or its covariance is not positive definite.
+    #[error("mixture component {component} is degenerate (weight {weight:e})")]
+    DegenerateCovariance {
+        /// Index of the component.
+        component: usize,
+        /// Its total responsibility (sum over the data) when the problem was found.
+        weight: f64,
+    },
 }
 
 /// Shorthand for `Result<T, gpmds::Error>`.

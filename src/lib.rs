@@ -4,5 +4,6 @@
 
 pub mod dynamics;
 pub mod error;
+pub mod seds;
 
 pub use error::{Error, Result};
