@@ -187,7 +187,7 @@ impl Gmm {
         let half_log_2pi = 0.5 * (2.0 * std::f64::consts::PI).ln();
         for c in 0..k {
             let weight = weights[c];
-            if !(weight > 0.0) {
+            if weight.is_nan() || weight <= 0.0 {
                 return Err(Error::DegenerateCovariance { component: c, weight });
             }
             let block = &covariances[c * dim * dim..(c + 1) * dim * dim];
@@ -450,7 +450,7 @@ fn m_step(data: &[f64], dim: usize, resp: &[f64], k: usize, reg: f64) -> Result<
     let mut covariances = Vec::with_capacity(k * dim * dim);
     for c in 0..k {
         let weight = weights[c];
-        if !(weight > n as f64 * 1e3 * f64::EPSILON) {
+        if weight.is_nan() || weight <= n as f64 * 1e3 * f64::EPSILON {
             return Err(Error::DegenerateCovariance { component: c, weight });
         }
         means[c * dim..(c + 1) * dim].iter_mut().for_each(|m| *m /= weight);

@@ -111,10 +111,8 @@ impl Factors {
         let d = rhs.len();
         let mut q = 0.0;
         for i in 0..d {
-            let mut s = rhs[i];
-            for j in 0..i {
-                s -= self.c[i * d + j] * u[j];
-            }
+            let row = &self.c[i * d..i * d + i];
+            let s = rhs[i] - row.iter().zip(&u[..i]).map(|(c, x)| c * x).sum::<f64>();
             u[i] = s / self.c[i * d + i];
             q += u[i] * u[i];
         }
@@ -125,10 +123,7 @@ impl Factors {
     pub fn backward(&self, u: &[f64], w: &mut [f64]) {
         let d = u.len();
         for i in (0..d).rev() {
-            let mut s = u[i];
-            for j in i + 1..d {
-                s -= self.c[j * d + i] * w[j];
-            }
+            let s = u[i] - (i + 1..d).map(|j| self.c[j * d + i] * w[j]).sum::<f64>();
             w[i] = s / self.c[i * d + i];
         }
     }

@@ -234,7 +234,7 @@ impl Dynamics for Seds {
                 q += di * row;
             }
             let z = c.log_coef - 0.5 * q;
-            if !(z > f64::NEG_INFINITY) {
+            if z.is_nan() || z == f64::NEG_INFINITY {
                 continue;
             }
             if z > top {
@@ -249,7 +249,7 @@ impl Dynamics for Seds {
                 *o += w * (0..d).map(|j| c.a[i * d + j] * e(j)).sum::<f64>();
             }
         }
-        if !(sum > 0.0) {
+        if sum.is_nan() || sum <= 0.0 {
             // Every gate underflowed (x astronomically far): equal weights keep f a convex combination.
             let w = 1.0 / self.cache.len() as f64;
             for c in &self.cache {

@@ -14,6 +14,9 @@ use argmin::core::{CostFunction, Gradient};
 use super::gmm::log_sum_exp;
 use super::layout::{Factors, Layout, tri_index};
 
+/// A cached evaluation: `(theta, J, dJ/dtheta)`.
+type Evaluation = (Vec<f64>, f64, Vec<f64>);
+
 /// Normalised data and the shape of `theta`; caches the last (theta, J, grad) because L-BFGS asks for
 /// the cost and the gradient at the same point one after the other.
 #[derive(Debug)]
@@ -22,7 +25,7 @@ pub(crate) struct MseObjective {
     margin: f64,
     e: Vec<f64>,
     v: Vec<f64>,
-    last: RefCell<Option<(Vec<f64>, f64, Vec<f64>)>>,
+    last: RefCell<Option<Evaluation>>,
 }
 
 impl MseObjective {
