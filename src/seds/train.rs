@@ -31,6 +31,28 @@ pub struct Progress {
 /// Stepwise SEDS training. `new` runs EM and builds the initial model; each [`SedsTrainer::step`] runs a
 /// bounded number of L-BFGS iterations; [`SedsTrainer::model`] is always a valid, stable model (the best
 /// seen so far). To cancel, stop calling `step`.
+///
+/// ```
+/// use gpmds::dynamics::Dynamics;
+/// use gpmds::seds::{ComponentCount, SedsParams, SedsTrainer, TrainingSet};
+/// // Samples of a curved flow converging to the origin.
+/// let pairs: Vec<([f64; 2], [f64; 2])> = (0..60)
+///     .map(|i| {
+///         let t = 3.0 - 0.05 * i as f64;
+///         let x = [t, (2.0 * t).sin()];
+///         ([x[0], x[1]], [-x[0], -x[1] + x[0]])
+///     })
+///     .collect();
+/// let data = TrainingSet::from_pairs(&pairs, [0.0, 0.0]).unwrap();
+/// let params = SedsParams { components: ComponentCount::Fixed(2), ..SedsParams::default() };
+/// let mut trainer = SedsTrainer::new(&data, &params.check().unwrap()).unwrap();
+/// let first = trainer.step(5); // e.g. once per frame
+/// assert!(first.loss <= trainer.initial_loss());
+/// let done = trainer.run();
+/// assert!(done.done && done.loss <= first.loss);
+/// let f = trainer.model().velocity(&[1.0, 1.0]);
+/// assert!(f[0] * 1.0 + f[1] * 1.0 < 0.0); // points towards x* everywhere
+/// ```
 pub struct SedsTrainer {
     problem: Problem<MseObjective>,
     solver: Lbfgs,
