@@ -74,6 +74,7 @@ pub mod modulation;
 pub mod recorded;
 pub mod selection;
 pub mod session;
+pub mod seds;
 pub mod spatial;
 
 pub use error::{Error, Result};
