@@ -4,5 +4,10 @@
 
 pub mod dynamics;
 pub mod error;
+pub mod field;
+pub mod geometry;
+pub mod grid;
+pub mod integrate;
+pub mod stability;
 
 pub use error::{Error, Result};

@@ -1,0 +1,576 @@
+//! 2-D field rendering data: velocity grids, single streamlines, and evenly spaced streamlines
+//! (Jobard & Lefer, "Creating evenly-spaced streamlines of arbitrary density", 1997).
+//!
+//! Streamlines are integral curves of the unit direction field `u(x) = f(x) / |f(x)|`, traced with RK4
+//! at a fixed arc-length step, so their spacing does not depend on the speed; the speed `|f|` is kept
+//! per point for colouring and arrows.
+
+use std::collections::VecDeque;
+
+use crate::dynamics::Dynamics;
+use crate::error::{Error, Result, ensure_finite, ensure_len};
+use crate::geometry::Rect;
+use crate::grid::Grid;
+
+/// Velocities `f(x)` at the `nx * ny` nodes of a grid over `rect` (2-D fields only).
+/// Cost: `nx * ny` field evaluations, one allocation. Errors: [`Error::DimensionMismatch`] if
+/// `field.dim() != 2`, [`Error::TooFewPoints`] if `nx` or `ny < 2`.
+pub fn sample_grid<D: Dynamics + ?Sized>(
+    field: &D,
+    rect: &Rect,
+    nx: usize,
+    ny: usize,
+) -> Result<Grid<[f64; 2]>> {
+    check_planar(field)?;
+    Grid::from_fn(*rect, nx, ny, |p| velocity(field, p))
+}
+
+/// A polyline along the flow, ordered in the direction of motion, with `|f|` at each point.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Streamline {
+    /// Points, upstream first.
+    pub points: Vec<[f64; 2]>,
+    /// `|f(points[k])|`, same length as `points`.
+    pub speeds: Vec<f64>,
+}
+
+impl Streamline {
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.points.len()
+    }
+
+    /// Whether there are no points.
+    pub fn is_empty(&self) -> bool {
+        self.points.is_empty()
+    }
+
+    /// Arc length `sum_k |p_{k+1} - p_k|`. O(len).
+    pub fn length(&self) -> f64 {
+        self.points.windows(2).map(|w| dist(w[0], w[1])).sum()
+    }
+}
+
+/// Plain settings for [`trace_streamline`]; validate with [`StreamlineParams::check`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StreamlineParams {
+    /// Arc-length step: finite, > 0.
+    pub step: f64,
+    /// Largest arc length traced in *each* direction from the seed: finite, >= `step`.
+    pub max_length: f64,
+    /// Stop once within this distance of the attractor: finite, >= 0.
+    pub attractor_radius: f64,
+    /// Stop where `|f| <= min_speed` (stagnation): finite, >= 0.
+    pub min_speed: f64,
+}
+
+impl Default for StreamlineParams {
+    /// `step = 0.01`, `max_length = 10`, `attractor_radius = 0.01`, `min_speed = 1e-12`.
+    fn default() -> Self {
+        Self { step: 0.01, max_length: 10.0, attractor_radius: 0.01, min_speed: 1e-12 }
+    }
+}
+
+/// [`StreamlineParams`] that passed [`StreamlineParams::check`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ValidStreamlineParams(StreamlineParams);
+
+impl StreamlineParams {
+    /// Checks the ranges documented on each field. Errors: [`Error::OutOfRange`]. O(1).
+    pub fn check(&self) -> Result<ValidStreamlineParams> {
+        positive("streamline step", self.step)?;
+        if !(self.max_length >= self.step && self.max_length.is_finite()) {
+            return Err(Error::OutOfRange {
+                what: "streamline max_length",
+                value: self.max_length,
+                allowed: "finite and >= step",
+            });
+        }
+        non_negative("streamline attractor_radius", self.attractor_radius)?;
+        non_negative("streamline min_speed", self.min_speed)?;
+        Ok(ValidStreamlineParams(*self))
+    }
+}
+
+/// Traces the streamline through `seed` in both directions inside `rect`.
+///
+/// Each direction advances by RK4 steps of arc length `step` on `±u(x)` and stops at the rect boundary
+/// (the last segment is clipped to it), within `attractor_radius` of the attractor, at `max_length`,
+/// where `|f| <= min_speed` or is not finite, or where a stage direction turns by more than 90° from
+/// the step's first one (a sink, source or discontinuity inside the step). Returns an empty streamline
+/// if the seed itself is outside `rect` or stagnant.
+///
+/// Cost: at most `2 ceil(max_length / step)` steps of 4 field evaluations (+1 per point for the
+/// speed). Errors: [`Error::DimensionMismatch`] if `field.dim() != 2`, [`Error::NonFinite`] seed.
+pub fn trace_streamline<D: Dynamics + ?Sized>(
+    field: &D,
+    rect: &Rect,
+    seed: [f64; 2],
+    params: &ValidStreamlineParams,
+) -> Result<Streamline> {
+    check_planar(field)?;
+    ensure_finite("streamline seed", &seed)?;
+    let tracer = Tracer { field, rect, params: params.0 };
+    let mut accept = |_: [f64; 2], _: f64| true;
+    Ok(tracer.trace(seed, &mut accept).unwrap_or_default())
+}
+
+/// Plain settings for [`evenly_spaced_streamlines`], as ratios of the separation `d_sep`;
+/// validate with [`SpacingParams::check`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpacingParams {
+    /// `d_test = test_ratio * d_sep`: a line stops when it comes this close to another: in `(0, 1]`.
+    pub test_ratio: f64,
+    /// Arc-length step `= step_ratio * d_sep`: in `(0, 1]`.
+    pub step_ratio: f64,
+    /// Lines shorter than `min_length_ratio * d_sep` are dropped: finite, >= 0.
+    pub min_length_ratio: f64,
+    /// Each direction of a line is at most `max_length_ratio * d_sep` long: finite, >= `step_ratio`.
+    pub max_length_ratio: f64,
+    /// Lines stop within `attractor_ratio * d_sep` of the attractor: finite, >= 0.
+    pub attractor_ratio: f64,
+    /// Stagnation threshold on `|f|` (absolute): finite, >= 0.
+    pub min_speed: f64,
+    /// Seeds tried first, in order; empty means the rect centre.
+    pub seeds: Vec<[f64; 2]>,
+    /// Stop adding lines once this many points exist in total: >= 1.
+    pub max_points: usize,
+}
+
+impl Default for SpacingParams {
+    /// `test_ratio = 0.5`, `step_ratio = 0.25`, `min_length_ratio = 1`, `max_length_ratio = 1000`,
+    /// `attractor_ratio = 0.5`, `min_speed = 1e-12`, no seeds, `max_points = 200_000`.
+    fn default() -> Self {
+        Self {
+            test_ratio: 0.5,
+            step_ratio: 0.25,
+            min_length_ratio: 1.0,
+            max_length_ratio: 1000.0,
+            attractor_ratio: 0.5,
+            min_speed: 1e-12,
+            seeds: Vec::new(),
+            max_points: 200_000,
+        }
+    }
+}
+
+/// [`SpacingParams`] that passed [`SpacingParams::check`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ValidSpacingParams(SpacingParams);
+
+impl ValidSpacingParams {
+    /// The checked settings.
+    pub fn get(&self) -> &SpacingParams {
+        &self.0
+    }
+}
+
+impl SpacingParams {
+    /// Checks the ranges documented on each field. Errors: [`Error::OutOfRange`], [`Error::NonFinite`]
+    /// for a seed. O(seeds).
+    pub fn check(&self) -> Result<ValidSpacingParams> {
+        unit_interval("spacing test_ratio", self.test_ratio)?;
+        unit_interval("spacing step_ratio", self.step_ratio)?;
+        non_negative("spacing min_length_ratio", self.min_length_ratio)?;
+        if !(self.max_length_ratio >= self.step_ratio && self.max_length_ratio.is_finite()) {
+            return Err(Error::OutOfRange {
+                what: "spacing max_length_ratio",
+                value: self.max_length_ratio,
+                allowed: "finite and >= step_ratio",
+            });
+        }
+        non_negative("spacing attractor_ratio", self.attractor_ratio)?;
+        non_negative("spacing min_speed", self.min_speed)?;
+        for s in &self.seeds {
+            ensure_finite("spacing seed", s)?;
+        }
+        if self.max_points == 0 {
+            return Err(Error::OutOfRange { what: "spacing max_points", value: 0.0, allowed: ">= 1" });
+        }
+        Ok(ValidSpacingParams(self.clone()))
+    }
+}
+
+/// Most cells the separation grid may have (`d_sep` is rejected below `sqrt(area / MAX_CELLS)`).
+pub const MAX_CELLS: usize = 1 << 22;
+
+/// Evenly spaced streamlines over `rect` with separation `d_sep` (Jobard & Lefer 1997).
+///
+/// Points are binned in a uniform grid of `d_sep`-sized cells, so "is any point of another line within
+/// `d <= d_sep` of `p`" looks at 3 x 3 cells. The first lines start at `params.seeds` (or the rect
+/// centre); every accepted line is queued, and seeds are tried at distance `d_sep` on both sides
+/// (along the normal) of each of its points, kept if no point is closer than `0.99 d_sep`. A line grows
+/// both ways (see [`trace_streamline`] for the other stopping rules) until its next point would be
+/// within `d_test` of another line, or of its own points more than `2 d_test` of arc length away.
+/// Lines shorter than `min_length_ratio * d_sep` are dropped. When the queue empties, the centre of
+/// every cell farther than `d_sep` from all lines is tried as a seed, so disconnected regions are
+/// filled too. Guarantee: points of different lines are at least `d_test` apart.
+///
+/// Cost: O(total points) field work (4-5 evaluations per point, about `area / (d_sep * step)` points
+/// in all) plus O(1) expected distance checks per point and per seed candidate, and
+/// `O(area / d_sep^2)` cells of memory. Errors: [`Error::DimensionMismatch`] if `field.dim() != 2`,
+/// [`Error::OutOfRange`] if `d_sep` is not finite and > 0 or gives more than [`MAX_CELLS`] cells.
+///
+/// ```
+/// use gpmds::dynamics::LinearDynamics;
+/// use gpmds::field::{evenly_spaced_streamlines, SpacingParams};
+/// use gpmds::geometry::Rect;
+/// let sys = LinearDynamics::planar(1.0, 0.6, [0.0, 0.0]).unwrap();
+/// let rect = Rect::centered([0.0, 0.0], 1.0).unwrap();
+/// let lines = evenly_spaced_streamlines(&sys, &rect, 0.2, &SpacingParams::default().check().unwrap()).unwrap();
+/// assert!(lines.len() > 5);
+/// ```
+pub fn evenly_spaced_streamlines<D: Dynamics + ?Sized>(
+    field: &D,
+    rect: &Rect,
+    d_sep: f64,
+    params: &ValidSpacingParams,
+) -> Result<Vec<Streamline>> {
+    check_planar(field)?;
+    positive("d_sep", d_sep)?;
+    let p = &params.0;
+    let ncx = (rect.width() / d_sep).ceil().max(1.0);
+    let ncy = (rect.height() / d_sep).ceil().max(1.0);
+    if !(ncx * ncy <= MAX_CELLS as f64) {
+        return Err(Error::OutOfRange { what: "d_sep", value: d_sep, allowed: "at most MAX_CELLS cells" });
+    }
+    let (ncx, ncy) = (ncx as usize, ncy as usize);
+    let mut state = Spacing {
+        tracer: Tracer {
+            field,
+            rect,
+            params: StreamlineParams {
+                step: p.step_ratio * d_sep,
+                max_length: p.max_length_ratio * d_sep,
+                attractor_radius: p.attractor_ratio * d_sep,
+                min_speed: p.min_speed,
+            },
+        },
+        d_sep,
+        d_test: p.test_ratio * d_sep,
+        min_length: p.min_length_ratio * d_sep,
+        max_points: p.max_points,
+        ncx,
+        ncy,
+        cells: vec![Vec::new(); ncx * ncy],
+        touched: Vec::new(),
+        lines: Vec::new(),
+        total_points: 0,
+        queue: VecDeque::new(),
+    };
+    let centre = [rect.center()];
+    let seeds: &[[f64; 2]] = if p.seeds.is_empty() { &centre } else { &p.seeds };
+    for &seed in seeds {
+        state.try_seed(seed);
+        state.drain_queue();
+    }
+    for cj in 0..ncy {
+        for ci in 0..ncx {
+            let min = rect.min();
+            let c = [min[0] + (ci as f64 + 0.5) * d_sep, min[1] + (cj as f64 + 0.5) * d_sep];
+            let c = [c[0].min(rect.max()[0]), c[1].min(rect.max()[1])];
+            state.try_seed(c);
+            state.drain_queue();
+        }
+    }
+    Ok(state.lines)
+}
+
+/// One binned point of an accepted (or growing) line.
+#[derive(Debug, Clone, Copy)]
+struct Entry {
+    p: [f64; 2],
+    line: u32,
+    /// Signed arc length from the line's seed.
+    s: f64,
+}
+
+struct Spacing<'a, D: ?Sized> {
+    tracer: Tracer<'a, D>,
+    d_sep: f64,
+    d_test: f64,
+    min_length: f64,
+    max_points: usize,
+    ncx: usize,
+    ncy: usize,
+    cells: Vec<Vec<Entry>>,
+    /// Cells written by the line being grown, in order, to undo a dropped line.
+    touched: Vec<usize>,
+    lines: Vec<Streamline>,
+    total_points: usize,
+    queue: VecDeque<usize>,
+}
+
+impl<D: Dynamics + ?Sized> Spacing<'_, D> {
+    fn cell_of(&self, p: [f64; 2]) -> (usize, usize) {
+        let min = self.tracer.rect.min();
+        let ci = ((p[0] - min[0]) / self.d_sep).floor().clamp(0.0, (self.ncx - 1) as f64) as usize;
+        let cj = ((p[1] - min[1]) / self.d_sep).floor().clamp(0.0, (self.ncy - 1) as f64) as usize;
+        (ci, cj)
+    }
+
+    /// Whether some binned point within `d` of `p` is rejected by `conflicts`.
+    fn any_near(&self, p: [f64; 2], d: f64, conflicts: impl Fn(&Entry) -> bool) -> bool {
+        let (ci, cj) = self.cell_of(p);
+        let d2 = d * d;
+        for j in cj.saturating_sub(1)..=(cj + 1).min(self.ncy - 1) {
+            for i in ci.saturating_sub(1)..=(ci + 1).min(self.ncx - 1) {
+                let Some(cell) = self.cells.get(j * self.ncx + i) else {
+                    continue;
+                };
+                if cell.iter().any(|e| dist2(e.p, p) < d2 && conflicts(e)) {
+                    return true;
+                }
+            }
+        }
+        false
+    }
+
+    fn insert(&mut self, e: Entry) {
+        let (ci, cj) = self.cell_of(e.p);
+        let idx = cj * self.ncx + ci;
+        if let Some(cell) = self.cells.get_mut(idx) {
+            cell.push(e);
+            self.touched.push(idx);
+        }
+    }
+
+    /// Grows a line from `seed` if it is a valid seed; queues it if kept.
+    fn try_seed(&mut self, seed: [f64; 2]) {
+        if self.total_points >= self.max_points
+            || !self.tracer.rect.contains(seed)
+            || self.any_near(seed, 0.99 * self.d_sep, |_| true)
+        {
+            return;
+        }
+        let id = self.lines.len() as u32;
+        self.touched.clear();
+        let (d_test, window) = (self.d_test, 2.0 * self.d_test);
+        // The closure needs `self` mutably (to insert) and immutably (to test), so it works on a
+        // temporary that is put back afterwards.
+        let tracer = Tracer { field: self.tracer.field, rect: self.tracer.rect, params: self.tracer.params };
+        let mut accept = |p: [f64; 2], s: f64| {
+            let blocked = self.any_near(p, d_test, |e| e.line != id || (e.s - s).abs() > window);
+            if !blocked {
+                self.insert(Entry { p, line: id, s });
+            }
+            !blocked
+        };
+        let line = tracer.trace(seed, &mut accept);
+        match line {
+            Some(line) if line.length() >= self.min_length && line.len() >= 2 => {
+                self.total_points += line.len();
+                self.lines.push(line);
+                self.queue.push_back(id as usize);
+            }
+            _ => {
+                for &idx in self.touched.iter().rev() {
+                    if let Some(cell) = self.cells.get_mut(idx) {
+                        cell.pop();
+                    }
+                }
+            }
+        }
+        self.touched.clear();
+    }
+
+    fn drain_queue(&mut self) {
+        while let Some(l) = self.queue.pop_front() {
+            let Some(line) = self.lines.get(l) else {
+                continue;
+            };
+            let pts = line.points.clone();
+            for k in 0..pts.len() {
+                let a = pts[k.saturating_sub(1)];
+                let b = pts[(k + 1).min(pts.len() - 1)];
+                let t = [b[0] - a[0], b[1] - a[1]];
+                let len = t[0].hypot(t[1]);
+                if !(len > 0.0) {
+                    continue;
+                }
+                let n = [-t[1] / len, t[0] / len];
+                for side in [1.0, -1.0] {
+                    let p = pts[k];
+                    self.try_seed([p[0] + side * self.d_sep * n[0], p[1] + side * self.d_sep * n[1]]);
+                }
+            }
+        }
+    }
+}
+
+/// The shared RK4 tracer on the unit direction field.
+struct Tracer<'a, D: ?Sized> {
+    field: &'a D,
+    rect: &'a Rect,
+    params: StreamlineParams,
+}
+
+impl<D: Dynamics + ?Sized> Tracer<'_, D> {
+    /// Both halves through `seed`, or `None` if the seed is rejected (outside, stagnant, or by
+    /// `accept`). `accept(p, s)` is asked for every point, with `s` its signed arc length from the seed;
+    /// returning `false` stops that direction without adding `p`.
+    fn trace(&self, seed: [f64; 2], accept: &mut impl FnMut([f64; 2], f64) -> bool) -> Option<Streamline> {
+        if !self.rect.contains(seed) {
+            return None;
+        }
+        let v = velocity(self.field, seed);
+        let speed = v[0].hypot(v[1]);
+        if !(speed > self.params.min_speed && speed.is_finite()) || self.near_attractor(seed) {
+            return None;
+        }
+        if !accept(seed, 0.0) {
+            return None;
+        }
+        let mut forward = Streamline { points: vec![seed], speeds: vec![speed] };
+        self.half(&mut forward, 1.0, accept);
+        let mut backward = Streamline::default();
+        backward.points.push(seed);
+        backward.speeds.push(speed);
+        self.half(&mut backward, -1.0, accept);
+        backward.points.reverse();
+        backward.speeds.reverse();
+        backward.points.pop();
+        backward.speeds.pop();
+        backward.points.extend_from_slice(&forward.points);
+        backward.speeds.extend_from_slice(&forward.speeds);
+        Some(backward)
+    }
+
+    fn near_attractor(&self, p: [f64; 2]) -> bool {
+        let a = self.field.attractor();
+        match a {
+            [ax, ay, ..] => (p[0] - ax).hypot(p[1] - ay) <= self.params.attractor_radius,
+            _ => false,
+        }
+    }
+
+    /// `sign * f / |f|`, `None` if stagnant or not finite.
+    fn direction(&self, p: [f64; 2], sign: f64) -> Option<([f64; 2], f64)> {
+        let v = velocity(self.field, p);
+        let speed = v[0].hypot(v[1]);
+        (speed > self.params.min_speed && speed.is_finite())
+            .then(|| ([sign * v[0] / speed, sign * v[1] / speed], speed))
+    }
+
+    /// Extends `line` (which holds the seed) in direction `sign`.
+    fn half(&self, line: &mut Streamline, sign: f64, accept: &mut impl FnMut([f64; 2], f64) -> bool) {
+        let h = self.params.step;
+        let max_steps = (self.params.max_length / h).ceil() as usize;
+        let Some(&seed) = line.points.last() else {
+            return;
+        };
+        let Some((mut k1, _)) = self.direction(seed, sign) else {
+            return;
+        };
+        let mut p = seed;
+        let mut s = 0.0;
+        for _ in 0..max_steps {
+            let Some(step) = self.rk4(p, k1, sign) else {
+                return;
+            };
+            let mut q = [p[0] + h * step[0], p[1] + h * step[1]];
+            let mut clipped = false;
+            if !self.rect.contains(q) {
+                let Some(t) = exit_fraction(self.rect, p, q) else {
+                    return;
+                };
+                q = [p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])];
+                clipped = true;
+            }
+            let ds = dist(p, q);
+            let next = self.direction(q, sign);
+            let speed = match next {
+                Some((_, sp)) => sp,
+                None => {
+                    let v = velocity(self.field, q);
+                    v[0].hypot(v[1])
+                }
+            };
+            if !(ds > 0.0) || !speed.is_finite() || !accept(q, s + sign * ds) {
+                return;
+            }
+            s += sign * ds;
+            line.points.push(q);
+            line.speeds.push(speed);
+            p = q;
+            let Some((k, _)) = next else {
+                return;
+            };
+            if clipped || self.near_attractor(q) {
+                return;
+            }
+            k1 = k;
+        }
+    }
+
+    /// RK4 increment direction on the unit field from `p` with first stage `k1`; `None` if a stage is
+    /// stagnant or turns by more than 90° from `k1`.
+    fn rk4(&self, p: [f64; 2], k1: [f64; 2], sign: f64) -> Option<[f64; 2]> {
+        let h = self.params.step;
+        let at = |k: [f64; 2], c: f64| [p[0] + c * h * k[0], p[1] + c * h * k[1]];
+        let (k2, _) = self.direction(at(k1, 0.5), sign)?;
+        let (k3, _) = self.direction(at(k2, 0.5), sign)?;
+        let (k4, _) = self.direction(at(k3, 1.0), sign)?;
+        if [k2, k3, k4].iter().any(|k| k[0] * k1[0] + k[1] * k1[1] < 0.0) {
+            return None;
+        }
+        Some(std::array::from_fn(|i| (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]) / 6.0))
+    }
+}
+
+/// The largest `t in [0, 1]` with `p + t (q - p)` in `rect`, for `p` inside; `None` if degenerate.
+fn exit_fraction(rect: &Rect, p: [f64; 2], q: [f64; 2]) -> Option<f64> {
+    let (min, max) = (rect.min(), rect.max());
+    let mut t = 1.0f64;
+    for k in 0..2 {
+        let d = q[k] - p[k];
+        if d > 0.0 && q[k] > max[k] {
+            t = t.min((max[k] - p[k]) / d);
+        } else if d < 0.0 && q[k] < min[k] {
+            t = t.min((min[k] - p[k]) / d);
+        }
+    }
+    (t > 0.0 && t.is_finite()).then_some(t.clamp(0.0, 1.0))
+}
+
+fn velocity<D: Dynamics + ?Sized>(field: &D, p: [f64; 2]) -> [f64; 2] {
+    let mut v = [0.0; 2];
+    field.velocity_into(&p, &mut v);
+    v
+}
+
+fn check_planar<D: Dynamics + ?Sized>(field: &D) -> Result<()> {
+    ensure_len("field dimension (2-D only)", &[0.0; 2], field.dim())
+}
+
+fn dist2(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)
+}
+
+fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
+    dist2(a, b).sqrt()
+}
+
+fn positive(what: &'static str, value: f64) -> Result<()> {
+    if value > 0.0 && value.is_finite() {
+        Ok(())
+    } else {
+        Err(Error::OutOfRange { what, value, allowed: "finite and > 0" })
+    }
+}
+
+fn non_negative(what: &'static str, value: f64) -> Result<()> {
+    if value >= 0.0 && value.is_finite() {
+        Ok(())
+    } else {
+        Err(Error::OutOfRange { what, value, allowed: "finite and >= 0" })
+    }
+}
+
+fn unit_interval(what: &'static str, value: f64) -> Result<()> {
+    if value > 0.0 && value <= 1.0 {
+        Ok(())
+    } else {
+        Err(Error::OutOfRange { what, value, allowed: "in (0, 1]" })
+    }
+}
