@@ -96,8 +96,8 @@ impl StreamlineParams {
 ///
 /// Each direction advances by RK4 steps of arc length `step` on `±u(x)` and stops at the rect boundary
 /// (the last segment is clipped to it), within `attractor_radius` of the attractor, at `max_length`,
-/// where `|f| <= min_speed` or is not finite, or where a stage direction turns by more than 90° from
-/// the step's first one (a sink, source or discontinuity inside the step). Returns an empty streamline
+/// where `|f| <= min_speed` or is not finite, or where a stage direction turns by more than 30° from
+/// the step's first one (a sink, source, tight focus or discontinuity inside the step). Returns an empty streamline
 /// if the seed itself is outside `rect` or stagnant.
 ///
 /// Cost: at most `2 ceil(max_length / step)` steps of 4 field evaluations (+1 per point for the
@@ -504,19 +504,23 @@ impl<D: Dynamics + ?Sized> Tracer<'_, D> {
     }
 
     /// RK4 increment direction on the unit field from `p` with first stage `k1`; `None` if a stage is
-    /// stagnant or turns by more than 90° from `k1`.
+    /// stagnant or turns by more than 30° from `k1`.
     fn rk4(&self, p: [f64; 2], k1: [f64; 2], sign: f64) -> Option<[f64; 2]> {
         let h = self.params.step;
         let at = |k: [f64; 2], c: f64| [p[0] + c * h * k[0], p[1] + c * h * k[1]];
         let (k2, _) = self.direction(at(k1, 0.5), sign)?;
         let (k3, _) = self.direction(at(k2, 0.5), sign)?;
         let (k4, _) = self.direction(at(k3, 1.0), sign)?;
-        if [k2, k3, k4].iter().any(|k| k[0] * k1[0] + k[1] * k1[1] < 0.0) {
+        if [k2, k3, k4].iter().any(|k| k[0] * k1[0] + k[1] * k1[1] < COS_MAX_TURN) {
             return None;
         }
         Some(std::array::from_fn(|i| (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]) / 6.0))
     }
 }
+
+/// `cos 30°`: a step whose stage directions turn more than this stops the line (the curvature radius
+/// is then below about two steps, so the fixed-step RK4 polyline would cut corners).
+const COS_MAX_TURN: f64 = 0.866_025_403_784_438_6;
 
 /// The largest `t in [0, 1]` with `p + t (q - p)` in `rect`, for `p` inside; `None` if degenerate.
 fn exit_fraction(rect: &Rect, p: [f64; 2], q: [f64; 2]) -> Option<f64> {
