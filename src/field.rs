@@ -8,8 +8,8 @@
 use std::collections::VecDeque;
 
 use crate::dynamics::Dynamics;
-use crate::error::{Error, Result, ensure_finite, ensure_len};
-use crate::geometry::Rect;
+use crate::error::{Error, Result, ensure_finite};
+use crate::geometry::{Rect, ensure_planar};
 use crate::grid::Grid;
 
 /// Velocities `f(x)` at the `nx * ny` nodes of a grid over `rect` (2-D fields only).
@@ -231,7 +231,7 @@ pub fn evenly_spaced_streamlines<D: Dynamics + ?Sized>(
     let p = &params.0;
     let ncx = (rect.width() / d_sep).ceil().max(1.0);
     let ncy = (rect.height() / d_sep).ceil().max(1.0);
-    if !(ncx * ncy <= MAX_CELLS as f64) {
+    if ncx * ncy > MAX_CELLS as f64 {
         return Err(Error::OutOfRange { what: "d_sep", value: d_sep, allowed: "at most MAX_CELLS cells" });
     }
     let (ncx, ncy) = (ncx as usize, ncy as usize);
@@ -385,7 +385,7 @@ impl<D: Dynamics + ?Sized> Spacing<'_, D> {
                 let b = pts[(k + 1).min(pts.len() - 1)];
                 let t = [b[0] - a[0], b[1] - a[1]];
                 let len = t[0].hypot(t[1]);
-                if !(len > 0.0) {
+                if len <= 0.0 || !len.is_finite() {
                     continue;
                 }
                 let n = [-t[1] / len, t[0] / len];
@@ -486,7 +486,7 @@ impl<D: Dynamics + ?Sized> Tracer<'_, D> {
                     v[0].hypot(v[1])
                 }
             };
-            if !(ds > 0.0) || !speed.is_finite() || !accept(q, s + sign * ds) {
+            if ds <= 0.0 || ds.is_nan() || !speed.is_finite() || !accept(q, s + sign * ds) {
                 return;
             }
             s += sign * ds;
@@ -544,7 +544,7 @@ fn velocity<D: Dynamics + ?Sized>(field: &D, p: [f64; 2]) -> [f64; 2] {
 }
 
 fn check_planar<D: Dynamics + ?Sized>(field: &D) -> Result<()> {
-    ensure_len("field dimension (2-D only)", &[0.0; 2], field.dim())
+    ensure_planar("field dimension (2-D only)", field)
 }
 
 fn dist2(a: [f64; 2], b: [f64; 2]) -> f64 {

@@ -100,6 +100,17 @@ impl Rect {
     }
 }
 
+/// Checks that a field is 2-D, as everything defined over a [`Rect`] requires.
+pub(crate) fn ensure_planar<D: crate::dynamics::Dynamics + ?Sized>(
+    what: &'static str,
+    field: &D,
+) -> Result<()> {
+    match field.dim() {
+        2 => Ok(()),
+        got => Err(Error::DimensionMismatch { what, expected: 2, got }),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

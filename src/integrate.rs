@@ -97,7 +97,7 @@ impl RolloutParams {
                 allowed: "finite and >= 0",
             });
         }
-        if !(self.escape_radius > self.attractor_radius) {
+        if self.escape_radius.is_nan() || self.escape_radius <= self.attractor_radius {
             return Err(Error::OutOfRange {
                 what: "escape_radius",
                 value: self.escape_radius,
@@ -287,7 +287,7 @@ pub fn rollout_into<D: Dynamics + ?Sized>(
             break Outcome::Reached;
         }
         let dist = distance(&s.y, attractor);
-        if !(dist <= p.escape_radius) {
+        if dist.is_nan() || dist > p.escape_radius {
             break if dist.is_finite() { Outcome::Diverged } else { Outcome::NonFinite };
         }
     };

@@ -5,8 +5,8 @@
 //! `1 + kappa > 0`; this module checks the consequence numerically instead of trusting it.
 
 use crate::dynamics::Dynamics;
-use crate::error::{Error, Result, ensure_len};
-use crate::geometry::Rect;
+use crate::error::{Error, Result};
+use crate::geometry::{Rect, ensure_planar};
 use crate::grid::Grid;
 use crate::integrate::{
     Outcome, Rollout, RolloutParams, ValidRolloutParams, distance, rollout_into, segment_distance,
@@ -186,7 +186,7 @@ pub fn check_grid<D: Dynamics + ?Sized>(
     ny: usize,
     params: &ValidStabilityParams,
 ) -> Result<StabilityReport> {
-    ensure_len("field dimension for a 2-D grid", &[0.0; 2], field.dim())?;
+    ensure_planar("field dimension for a 2-D grid", field)?;
     let starts = Grid::from_fn(*rect, nx, ny, |p| p)?.into_values();
     check_starts(field, &starts, params)
 }
@@ -258,7 +258,7 @@ pub struct Equilibrium {
 /// `O(n^2)` memory. Errors: [`Error::DimensionMismatch`] if `field.dim() != 2`,
 /// [`Error::TooFewPoints`] if `n < 2`, [`Error::OutOfRange`] if `f` vanishes at every node.
 pub fn find_equilibria<D: Dynamics + ?Sized>(field: &D, rect: &Rect, n: usize) -> Result<Vec<Equilibrium>> {
-    ensure_len("field dimension for equilibria", &[0.0; 2], field.dim())?;
+    ensure_planar("field dimension for equilibria", field)?;
     if n < 2 {
         return Err(Error::TooFewPoints { what: "equilibrium scan cells per axis", needed: 2, got: n });
     }
@@ -270,7 +270,7 @@ pub fn find_equilibria<D: Dynamics + ?Sized>(field: &D, rect: &Rect, n: usize) -
     let grid = Grid::from_fn(*rect, n + 1, n + 1, eval)?;
     let speed = |v: &[f64; 2]| if v[0].is_finite() && v[1].is_finite() { v[0].hypot(v[1]) } else { f64::NAN };
     let scale = grid.values().iter().map(speed).filter(|s| s.is_finite()).fold(0.0, f64::max);
-    if !(scale > 0.0) {
+    if scale <= 0.0 {
         return Err(Error::OutOfRange {
             what: "largest |f| over the equilibrium scan",
             value: scale,
@@ -295,7 +295,7 @@ pub fn find_equilibria<D: Dynamics + ?Sized>(field: &D, rect: &Rect, n: usize) -
                     return true;
                 };
                 let t = speed_at(ii, jj);
-                !(t < s)
+                t.is_nan() || t >= s
             });
             if is_min {
                 seeds.push(grid.node(i, j));
