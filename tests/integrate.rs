@@ -91,6 +91,7 @@ fn rk4_error(sys: &LinearDynamics, h: f64) -> f64 {
 fn rk4_global_error_is_fourth_order_against_the_matrix_exponential() {
     let sys = LinearDynamics::new(vec![-1.0, 2.0, -0.5, -1.5], vec![0.3, -0.2]).unwrap();
     let errors: Vec<f64> = [0.2, 0.1, 0.05, 0.025].iter().map(|&h| rk4_error(&sys, h)).collect();
+    eprintln!("RK4 errors at T = 2 for h = 0.2, 0.1, 0.05, 0.025: {errors:?}");
     for w in errors.windows(2) {
         let ratio = w[0] / w[1];
         assert!((12.0..20.0).contains(&ratio), "errors {errors:?}, ratio {ratio}");
