@@ -55,45 +55,101 @@ impl GaussianProcess {
             });
         }
         let cols = self.cols();
-        let mut columns = vec![vec![0.0; nx * ny]; cols];
-        let radius = self.kernel.cutoff_radius(self.cutoff);
-        let scale = self.kernel.exponent_scale();
-        let mut ex = vec![0.0; nx];
-        let mut ey = vec![0.0; ny];
-        let mut coef = vec![0.0; cols];
+        let spec = GridSpec { origin, step, nx, ny };
+        let columns = match cols {
+            2 => self.accumulate::<2>(&spec),
+            3 => self.accumulate::<3>(&spec),
+            4 => self.accumulate::<4>(&spec),
+            5 => self.accumulate::<5>(&spec),
+            _ => self.accumulate_columns(&spec),
+        };
+        Ok(GridMeans { nx, ny, origin, step, columns })
+    }
+}
+
+/// Grid geometry shared by the accumulation kernels.
+struct GridSpec {
+    origin: [f64; 2],
+    step: [f64; 2],
+    nx: usize,
+    ny: usize,
+}
+
+/// For training point `x`: the window of rows and, per row, the node range inside the cut-off disc,
+/// with the per-column factors `e_x` (in `ex`) and `sigma_f^2 e_y` (in `ey`). Calls `row(j, a0, a1)`.
+fn for_each_disc_row(
+    gp: &GaussianProcess,
+    spec: &GridSpec,
+    x: &[f64],
+    ex: &mut [f64],
+    ey: &mut [f64],
+    mut row: impl FnMut(usize, usize, usize, &[f64], f64),
+) {
+    let radius = gp.kernel.cutoff_radius(gp.cutoff);
+    let scale = gp.kernel.exponent_scale();
+    let GridSpec { origin, step, nx, ny } = *spec;
+    let Some((i0, i1)) = window(x[0], origin[0], step[0], radius, nx) else { return };
+    let Some((j0, j1)) = window(x[1], origin[1], step[1], radius, ny) else { return };
+    for (a, e) in ex[i0..=i1].iter_mut().enumerate() {
+        let dx = origin[0] + (i0 + a) as f64 * step[0] - x[0];
+        *e = (scale * dx * dx).exp();
+    }
+    for (b, e) in ey[j0..=j1].iter_mut().enumerate() {
+        let dy = origin[1] + (j0 + b) as f64 * step[1] - x[1];
+        *e = gp.kernel.signal_var * (scale * dy * dy).exp();
+    }
+    for (j, &eyj) in ey.iter().enumerate().take(j1 + 1).skip(j0) {
+        // Only the chord of the cut-off disc at this row: |dx| <= sqrt(r^2 - dy^2).
+        let dy = origin[1] + j as f64 * step[1] - x[1];
+        let half = (radius * radius - dy * dy).max(0.0).sqrt();
+        let Some((a0, a1)) = window(x[0], origin[0], step[0], half, nx) else { continue };
+        let (a0, a1) = (a0.max(i0), a1.min(i1));
+        if a0 <= a1 {
+            row(j, a0, a1, ex, eyj);
+        }
+    }
+}
+
+impl GaussianProcess {
+    /// Kernel for `N` columns: node values interleaved (`[f64; N]` per node) so each node's update reads
+    /// `e_x` once and does `N` multiply-adds in registers.
+    fn accumulate<const N: usize>(&self, spec: &GridSpec) -> Vec<Vec<f64>> {
+        let (nx, ny) = (spec.nx, spec.ny);
+        let mut acc = vec![[0.0f64; N]; nx * ny];
+        let (mut ex, mut ey) = (vec![0.0; nx], vec![0.0; ny]);
         for (i, x) in self.inputs.chunks_exact(2).enumerate() {
-            let Some((i0, i1)) = window(x[0], origin[0], step[0], radius, nx) else { continue };
-            let Some((j0, j1)) = window(x[1], origin[1], step[1], radius, ny) else { continue };
-            for (a, e) in ex[i0..=i1].iter_mut().enumerate() {
-                let dx = origin[0] + (i0 + a) as f64 * step[0] - x[0];
-                *e = (scale * dx * dx).exp();
-            }
-            for (b, e) in ey[j0..=j1].iter_mut().enumerate() {
-                let dy = origin[1] + (j0 + b) as f64 * step[1] - x[1];
-                *e = self.kernel.signal_var * (scale * dy * dy).exp();
-            }
+            let mut w = [0.0; N];
+            w.copy_from_slice(&self.weights[i * N..(i + 1) * N]);
+            for_each_disc_row(self, spec, x, &mut ex, &mut ey, |j, a0, a1, ex, eyj| {
+                let c = w.map(|wc| wc * eyj);
+                for (node, e) in acc[j * nx + a0..=j * nx + a1].iter_mut().zip(&ex[a0..=a1]) {
+                    for k in 0..N {
+                        node[k] += c[k] * e;
+                    }
+                }
+            });
+        }
+        (0..N).map(|k| acc.iter().map(|node| node[k]).collect()).collect()
+    }
+
+    /// Any number of columns, one column at a time.
+    fn accumulate_columns(&self, spec: &GridSpec) -> Vec<Vec<f64>> {
+        let cols = self.cols();
+        let (nx, ny) = (spec.nx, spec.ny);
+        let mut columns = vec![vec![0.0; nx * ny]; cols];
+        let (mut ex, mut ey) = (vec![0.0; nx], vec![0.0; ny]);
+        for (i, x) in self.inputs.chunks_exact(2).enumerate() {
             let w = &self.weights[i * cols..(i + 1) * cols];
-            for j in j0..=j1 {
-                // Only the chord of the cut-off disc at this row: |dx| <= sqrt(r^2 - dy^2).
-                let dy = origin[1] + j as f64 * step[1] - x[1];
-                let half = (radius * radius - dy * dy).max(0.0).sqrt();
-                let Some((a0, a1)) = window(x[0], origin[0], step[0], half, nx) else { continue };
-                let (a0, a1) = (a0.max(i0), a1.min(i1));
-                if a0 > a1 {
-                    continue;
-                }
-                for (c, wc) in coef.iter_mut().zip(w) {
-                    *c = ey[j] * wc;
-                }
-                for (column, &c) in columns.iter_mut().zip(&coef) {
-                    let row = &mut column[j * nx + a0..=j * nx + a1];
-                    for (out, e) in row.iter_mut().zip(&ex[a0..=a1]) {
+            for_each_disc_row(self, spec, x, &mut ex, &mut ey, |j, a0, a1, ex, eyj| {
+                for (column, wc) in columns.iter_mut().zip(w) {
+                    let c = wc * eyj;
+                    for (out, e) in column[j * nx + a0..=j * nx + a1].iter_mut().zip(&ex[a0..=a1]) {
                         *out += c * e;
                     }
                 }
-            }
+            });
         }
-        Ok(GridMeans { nx, ny, origin, step, columns })
+        columns
     }
 }
 
