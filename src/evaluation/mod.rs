@@ -1,0 +1,378 @@
+//! Scoring GP-MDS against its base on a set of planar demonstrations (one LASA shape, or synthetic
+//! data): fit the base, train GP-MDS on subsampled demonstrations, reproduce every demonstration from
+//! its start point, and compute the trajectory metrics of [`crate::metrics`] for both systems.
+//!
+//! Everything is reported in the demonstrations' units. Models are trained in normalised coordinates
+//! `u = (x - x*) / s` ([`EvalParams::scale`] = `s`) and wrapped in [`Scaled`] so velocities, rollouts and
+//! metrics are computed in data units (time is unchanged by the change of units).
+//!
+//! Pipeline, for demonstrations `k = 1..K` with samples `(t_{k,i}, x_{k,i}, xdot_{k,i})`:
+//! 1. [`fit_base`]: the linear system `u' = -rate u` (one `rate` for every data set) or SEDS
+//!    ([`crate::seds::Seds::fit`]) on every `subsample`-th normalised sample;
+//! 2. [`train_gpmds`]: each demonstration is one stroke ([`GpMds::begin_stroke`]); every `subsample`-th
+//!    sample is offered to [`GpMds::offer`] in time order (collected), the selection keeps some (selected);
+//! 3. [`score`]: Vrmse and e_dot on *all* samples; each demonstration is reproduced by an RK4
+//!    [`rollout`] from `x_{k,0}` with the demonstration's mean time step `dt_k`, horizon
+//!    `horizon_factor * T_k` (`T_k` its duration), stopping in the ball `|x - x*| <= reach_radius`;
+//!    DTWD = `dtw_distance(reproduction, demonstration) / N_k`, the mean aligned point distance (data
+//!    units); SEA = [`swept_error_area`] between the demonstration and the reproduction *at the same
+//!    times* `t_0 + i dt_k`, `i < N_k` (a reproduction that stopped early is held at its last point);
+//!    each metric is averaged over the demonstrations.
+//!
+//! No clock is read here (the core runs in browsers): callers time [`fit_base`] and [`train_gpmds`].
+
+mod table;
+
+pub use table::{MEAN_LABEL, ShapeRow, csv_header, markdown_table, mean_row};
+
+use crate::dynamics::{BaseDynamics, Dynamics, LinearDynamics};
+use crate::error::{Error, Result};
+use crate::gp::GpParams;
+use crate::integrate::{Method, Outcome, RolloutParams, rollout};
+use crate::metrics::{dtw_distance, edot, swept_error_area, vrmse};
+use crate::model::{GpMds, ModelSettings};
+use crate::recorded::Demonstration2;
+use crate::scaling::Scaled;
+use crate::seds::{Seds, SedsParams, TrainingSet};
+
+/// Which original dynamics GP-MDS reshapes.
+#[derive(Debug, Clone, PartialEq)]
+pub enum BaseChoice {
+    /// `u' = -rate (u - u*)` in normalised units (`rate` finite, > 0), the same for every data set.
+    Linear {
+        /// Contraction rate, 1/s.
+        rate: f64,
+    },
+    /// SEDS fitted to the same subsampled demonstrations.
+    Seds(SedsParams),
+}
+
+/// Evaluation settings; one setting is meant for every data set. Validate with [`EvalParams::check`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct EvalParams {
+    /// Original dynamics.
+    pub base: BaseChoice,
+    /// GP-MDS settings, in normalised units (length scale, guard radii, speeds divided by `scale`).
+    pub model: ModelSettings,
+    /// Data units per normalised unit `s` (finite, > 0).
+    pub scale: f64,
+    /// Offer every `subsample`-th sample (>= 1).
+    pub subsample: usize,
+    /// Rollouts stop within this distance of `x*`, data units (finite, > 0).
+    pub reach_radius: f64,
+    /// Rollout horizon as a multiple of the demonstration's duration (finite, > 0).
+    pub horizon_factor: f64,
+}
+
+impl Default for EvalParams {
+    /// The setting used for the LASA evaluation (see EVALUATION.md): linear base with rate 1.5,
+    /// [`ModelSettings::default`] except the length scale l = 0.2 (10 mm at `scale = 50`), every 5th
+    /// sample, reach radius 1, horizon = the demonstration's duration.
+    fn default() -> Self {
+        let defaults = ModelSettings::default();
+        Self {
+            base: BaseChoice::Linear { rate: 1.5 },
+            model: ModelSettings { gp: GpParams { length_scale: 0.2, ..defaults.gp }, ..defaults },
+            scale: 50.0,
+            subsample: 5,
+            reach_radius: 1.0,
+            horizon_factor: 1.0,
+        }
+    }
+}
+
+/// [`EvalParams`] that passed [`EvalParams::check`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct CheckedEvalParams(EvalParams);
+
+impl CheckedEvalParams {
+    /// The validated settings.
+    pub fn get(&self) -> &EvalParams {
+        &self.0
+    }
+}
+
+impl EvalParams {
+    /// Checks every range documented on the fields (and the model and SEDS settings). Errors:
+    /// [`Error::OutOfRange`]. O(1).
+    pub fn check(&self) -> Result<CheckedEvalParams> {
+        let positive = |what: &'static str, value: f64| {
+            if value > 0.0 && value.is_finite() {
+                Ok(())
+            } else {
+                Err(Error::OutOfRange { what, value, allowed: "finite and > 0" })
+            }
+        };
+        match &self.base {
+            BaseChoice::Linear { rate } => positive("linear base rate", *rate)?,
+            BaseChoice::Seds(p) => {
+                p.check()?;
+            }
+        }
+        self.model.check()?;
+        positive("evaluation scale", self.scale)?;
+        positive("reach radius", self.reach_radius)?;
+        positive("horizon factor", self.horizon_factor)?;
+        if self.subsample == 0 {
+            return Err(Error::OutOfRange { what: "subsample", value: 0.0, allowed: ">= 1" });
+        }
+        Ok(CheckedEvalParams(self.clone()))
+    }
+}
+
+/// Every `subsample`-th `(x, xdot)` of every demonstration, normalised: `((x - x*) / s, xdot / s)`.
+/// O(total samples / subsample).
+pub fn normalised_samples(
+    demos: &[Demonstration2],
+    attractor: [f64; 2],
+    params: &CheckedEvalParams,
+) -> Vec<Vec<([f64; 2], [f64; 2])>> {
+    let p = params.get();
+    demos
+        .iter()
+        .map(|d| {
+            d.pos
+                .iter()
+                .zip(&d.vel)
+                .step_by(p.subsample)
+                .map(|(x, v)| {
+                    let u = [(x[0] - attractor[0]) / p.scale, (x[1] - attractor[1]) / p.scale];
+                    (u, [v[0] / p.scale, v[1] / p.scale])
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// Step 1: the base system in data units, attractor `x*`. Linear: O(1); SEDS: the cost of
+/// [`Seds::fit`] on the subsampled data. Errors: too few samples, SEDS failures.
+pub fn fit_base(
+    demos: &[Demonstration2],
+    attractor: [f64; 2],
+    params: &CheckedEvalParams,
+) -> Result<Scaled<BaseDynamics>> {
+    let p = params.get();
+    let base = match &p.base {
+        BaseChoice::Linear { rate } => BaseDynamics::Linear(LinearDynamics::planar(*rate, 0.0, [0.0, 0.0])?),
+        BaseChoice::Seds(seds) => {
+            let pairs: Vec<_> = normalised_samples(demos, attractor, params).concat();
+            let data = TrainingSet::from_pairs(&pairs, [0.0, 0.0])?;
+            let (model, _) = Seds::fit(&data, &seds.check()?)?;
+            BaseDynamics::Seds(model)
+        }
+    };
+    Scaled::new(base, p.scale, attractor.to_vec())
+}
+
+/// A GP-MDS model trained on demonstrations, in data units, with its selection counts.
+#[derive(Debug, Clone)]
+pub struct Trained {
+    /// The reshaped system (wraps the [`GpMds`] in normalised units).
+    pub model: Scaled<GpMds>,
+    /// Samples offered to the model.
+    pub collected: usize,
+    /// Samples the selection kept (the training-set size M).
+    pub selected: usize,
+}
+
+impl Trained {
+    /// Training inputs in data units, in insertion order. O(M).
+    pub fn training_points(&self) -> Vec<[f64; 2]> {
+        let m = self.model.inner();
+        let (s, c) = (self.model.scale(), self.model.offset());
+        (0..m.len())
+            .map(|i| {
+                let x = m.training_point(i).0;
+                [c[0] + s * x[0], c[1] + s * x[1]]
+            })
+            .collect()
+    }
+}
+
+/// Step 2: trains GP-MDS over `base` (from [`fit_base`]); one stroke per demonstration, every
+/// `subsample`-th sample offered in time order. Cost: one [`GpMds::offer`] per offered sample,
+/// O(M^2) per selected one.
+pub fn train_gpmds(
+    base: &Scaled<BaseDynamics>,
+    demos: &[Demonstration2],
+    params: &CheckedEvalParams,
+) -> Result<Trained> {
+    let p = params.get();
+    let attractor = [base.offset()[0], base.offset()[1]];
+    let mut model = GpMds::new(base.inner().clone(), p.model)?;
+    let mut collected = 0;
+    for stroke in normalised_samples(demos, attractor, params) {
+        model.begin_stroke();
+        for (u, v) in stroke {
+            model.offer(&u, &v)?;
+            collected += 1;
+        }
+    }
+    let selected = model.len();
+    Ok(Trained { model: Scaled::new(model, p.scale, attractor.to_vec())?, collected, selected })
+}
+
+/// One reproduction: the rollout's points (data units, at times `i dt`) and why it stopped.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Reproduction {
+    /// Points, the demonstration's start first.
+    pub points: Vec<[f64; 2]>,
+    /// Why the rollout stopped ([`Outcome::Reached`] = entered the reach ball).
+    pub outcome: Outcome,
+}
+
+/// Metrics of one system on a set of demonstrations (means over the demonstrations).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Scores {
+    /// Velocity RMSE ([`vrmse`]), data units / s.
+    pub vrmse: f64,
+    /// Mean directional error ([`edot`]), in [0, 2].
+    pub edot: f64,
+    /// DTW distance per demonstration sample, data units.
+    pub dtwd: f64,
+    /// Swept error area, data units².
+    pub sea: f64,
+    /// Reproductions that reached the attractor ball.
+    pub reached: usize,
+    /// Reproductions run (one per demonstration).
+    pub rollouts: usize,
+}
+
+impl Scores {
+    /// Whether every reproduction reached the attractor.
+    pub fn all_reached(&self) -> bool {
+        self.reached == self.rollouts
+    }
+}
+
+/// Reproduces `demo` with `field` (data units) from its first point: RK4 at the demonstration's mean
+/// step `dt = (t_last - t_0) / (N - 1)`, horizon `horizon_factor (t_last - t_0)`, reach ball
+/// `reach_radius`. Cost: at most `horizon_factor (N - 1) + 1` RK4 steps. Errors: fewer than 2 samples.
+pub fn reproduce(
+    field: &dyn Dynamics,
+    demo: &Demonstration2,
+    params: &CheckedEvalParams,
+) -> Result<Reproduction> {
+    let p = params.get();
+    let (Some(first), Some(t0), Some(t1)) = (demo.pos.first(), demo.t.first(), demo.t.last()) else {
+        return Err(Error::TooFewPoints { what: "demonstration samples", needed: 2, got: demo.len() });
+    };
+    let n = demo.len();
+    if n < 2 {
+        return Err(Error::TooFewPoints { what: "demonstration samples", needed: 2, got: n });
+    }
+    let duration = t1 - t0;
+    let dt = duration / (n - 1) as f64;
+    let horizon = p.horizon_factor * duration;
+    let rollout_params = RolloutParams {
+        method: Method::Rk4,
+        step: dt,
+        horizon,
+        max_steps: (horizon / dt).ceil() as usize + 2,
+        attractor_radius: p.reach_radius,
+        escape_radius: f64::INFINITY,
+    }
+    .check()?;
+    let r = rollout(field, first, &rollout_params)?;
+    let points = r.iter_points().map(|q| [q[0], q[1]]).collect();
+    Ok(Reproduction { points, outcome: r.outcome() })
+}
+
+/// Step 3: scores `field` on `demos` (see the module docs for the definitions) and returns the
+/// reproductions. Cost: O(sum N_k) field evaluations for Vrmse/e_dot, one [`reproduce`] per
+/// demonstration and O(N_k * len) for each DTW.
+pub fn score(
+    field: &dyn Dynamics,
+    demos: &[Demonstration2],
+    params: &CheckedEvalParams,
+) -> Result<(Scores, Vec<Reproduction>)> {
+    let vrmse = vrmse(demos, field)?;
+    let edot = edot(demos, field)?;
+    let mut reproductions = Vec::with_capacity(demos.len());
+    let (mut dtwd, mut sea, mut reached) = (0.0, 0.0, 0);
+    for demo in demos {
+        let rep = reproduce(field, demo, params)?;
+        dtwd += dtw_distance(&rep.points, &demo.pos)? / demo.len() as f64;
+        sea += swept_error_area(&same_times(&rep.points, demo.len()), &demo.pos)?;
+        reached += usize::from(rep.outcome == Outcome::Reached);
+        reproductions.push(rep);
+    }
+    let k = demos.len() as f64;
+    let scores = Scores { vrmse, edot, dtwd: dtwd / k, sea: sea / k, reached, rollouts: demos.len() };
+    Ok((scores, reproductions))
+}
+
+/// The first `n` points, the last one repeated if there are fewer. O(n).
+fn same_times(points: &[[f64; 2]], n: usize) -> Vec<[f64; 2]> {
+    let Some(&last) = points.last() else { return Vec::new() };
+    points.iter().copied().chain(std::iter::repeat(last)).take(n).collect()
+}
+
+/// Base and GP-MDS scores of one data set, with the trained model and all reproductions (for plots).
+#[derive(Debug, Clone)]
+pub struct Evaluation {
+    /// The base system, data units.
+    pub base: Scaled<BaseDynamics>,
+    /// The trained GP-MDS model.
+    pub trained: Trained,
+    /// Scores of the base alone.
+    pub base_scores: Scores,
+    /// Scores of GP-MDS.
+    pub gpmds_scores: Scores,
+    /// Reproductions by the base, one per demonstration.
+    pub base_reproductions: Vec<Reproduction>,
+    /// Reproductions by GP-MDS, one per demonstration.
+    pub gpmds_reproductions: Vec<Reproduction>,
+}
+
+/// Steps 1–3 in one call ([`fit_base`], [`train_gpmds`], [`score`] for both systems). Use the steps
+/// directly to time training.
+pub fn evaluate(
+    demos: &[Demonstration2],
+    attractor: [f64; 2],
+    params: &CheckedEvalParams,
+) -> Result<Evaluation> {
+    let base = fit_base(demos, attractor, params)?;
+    let trained = train_gpmds(&base, demos, params)?;
+    assess(base, trained, demos, params)
+}
+
+/// Step 3 for both systems, packaged. Cost: two [`score`] calls.
+pub fn assess(
+    base: Scaled<BaseDynamics>,
+    trained: Trained,
+    demos: &[Demonstration2],
+    params: &CheckedEvalParams,
+) -> Result<Evaluation> {
+    let (base_scores, base_reproductions) = score(&base, demos, params)?;
+    let (gpmds_scores, gpmds_reproductions) = score(&trained.model, demos, params)?;
+    Ok(Evaluation { base, trained, base_scores, gpmds_scores, base_reproductions, gpmds_reproductions })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn same_times_pads_and_truncates() {
+        let p = [[0.0, 0.0], [1.0, 1.0]];
+        assert_eq!(same_times(&p, 3), vec![[0.0, 0.0], [1.0, 1.0], [1.0, 1.0]]);
+        assert_eq!(same_times(&p, 1), vec![[0.0, 0.0]]);
+        assert!(same_times(&[], 2).is_empty());
+    }
+
+    #[test]
+    fn invalid_settings_are_rejected() {
+        let bad = [
+            EvalParams { scale: 0.0, ..EvalParams::default() },
+            EvalParams { subsample: 0, ..EvalParams::default() },
+            EvalParams { reach_radius: f64::NAN, ..EvalParams::default() },
+            EvalParams { horizon_factor: -1.0, ..EvalParams::default() },
+            EvalParams { base: BaseChoice::Linear { rate: 0.0 }, ..EvalParams::default() },
+        ];
+        for p in bad {
+            assert!(p.check().is_err(), "{p:?}");
+        }
+        assert!(EvalParams::default().check().is_ok());
+    }
+}

@@ -1,0 +1,148 @@
+//! The evaluation pipeline: synthetic shapes (no data files) and, when present, one LASA shape.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::print_stderr)]
+
+use gpmds::dynamics::{BaseDynamics, LinearDynamics};
+use gpmds::evaluation::{BaseChoice, EvalParams, evaluate, fit_base, score, train_gpmds};
+use gpmds::integrate::Outcome;
+use gpmds::lasa::parse_lasa;
+use gpmds::recorded::Demonstration2;
+use gpmds::scaling::Scaled;
+
+const LASA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/lasa");
+
+/// Three demonstrations sweeping a three-quarter turn into the origin (unit-sized, 3 s, 300 samples),
+/// which the straight-in linear base cannot follow.
+fn curled_demos() -> Vec<Demonstration2> {
+    [(0.0, 1.0), (0.15, 0.92), (-0.15, 1.08)]
+        .iter()
+        .map(|&(phase, radius)| {
+            let n = 300;
+            let t: Vec<f64> = (0..n).map(|i| 3.0 * i as f64 / (n - 1) as f64).collect();
+            let pos = t
+                .iter()
+                .map(|&t| {
+                    let s = t / 3.0;
+                    let r = radius * (1.0 - s) * (1.0 - s * 0.2);
+                    let a = phase + 1.5 * std::f64::consts::PI * s;
+                    [r * a.cos(), r * a.sin()]
+                })
+                .collect();
+            Demonstration2::from_positions(t, pos).unwrap()
+        })
+        .collect()
+}
+
+fn unit_params() -> EvalParams {
+    EvalParams { scale: 1.0, reach_radius: 0.02, horizon_factor: 2.0, ..EvalParams::default() }
+}
+
+#[test]
+fn training_improves_every_metric_over_the_base_on_a_synthetic_shape() {
+    let demos = curled_demos();
+    let params = unit_params().check().unwrap();
+    let eval = evaluate(&demos, [0.0, 0.0], &params).unwrap();
+    let (b, g) = (eval.base_scores, eval.gpmds_scores);
+    eprintln!(
+        "synthetic: base {b:?}\n           GP-MDS {g:?}; M {} of {}",
+        eval.trained.selected, eval.trained.collected
+    );
+    assert_eq!(eval.trained.collected, 3 * 60, "every 5th of 300 samples, 3 strokes");
+    assert!(eval.trained.selected > 3 && eval.trained.selected < eval.trained.collected);
+    assert_eq!(eval.trained.training_points().len(), eval.trained.selected);
+    assert!(g.vrmse < 0.5 * b.vrmse, "Vrmse {} vs base {}", g.vrmse, b.vrmse);
+    assert!(g.edot < 0.5 * b.edot, "e_dot {} vs base {}", g.edot, b.edot);
+    assert!(g.dtwd < 0.5 * b.dtwd, "DTWD {} vs base {}", g.dtwd, b.dtwd);
+    assert!(g.sea < 0.5 * b.sea, "SEA {} vs base {}", g.sea, b.sea);
+    assert_eq!((b.rollouts, g.rollouts), (3, 3));
+    assert!(b.all_reached() && g.all_reached(), "base {} GP-MDS {} reached", b.reached, g.reached);
+    for (rep, demo) in eval.gpmds_reproductions.iter().zip(&demos) {
+        assert_eq!(rep.points[0], demo.pos[0]);
+        assert_eq!(rep.outcome, Outcome::Reached);
+    }
+}
+
+#[test]
+fn a_system_scores_zero_on_its_own_trajectories() {
+    // x(t) = x0 exp(-1.5 t): the linear base reproduces these demonstrations exactly.
+    let demos: Vec<Demonstration2> = [[1.0, 0.5], [-0.8, 0.3]]
+        .iter()
+        .map(|x0| {
+            let t: Vec<f64> = (0..401).map(|i| 0.01 * i as f64).collect();
+            let pos = t.iter().map(|t| [x0[0] * (-1.5 * t).exp(), x0[1] * (-1.5 * t).exp()]).collect();
+            Demonstration2::from_positions(t, pos).unwrap()
+        })
+        .collect();
+    let params = EvalParams { scale: 1.0, reach_radius: 0.01, ..EvalParams::default() }.check().unwrap();
+    let base = fit_base(&demos, [0.0, 0.0], &params).unwrap();
+    let (s, reps) = score(&base, &demos, &params).unwrap();
+    assert!(s.vrmse < 1e-3 && s.edot < 1e-6, "{s:?}");
+    assert!(s.dtwd < 5e-3 && s.sea < 1e-3, "{s:?}");
+    assert_eq!(s.reached, 2);
+    assert!(reps.iter().all(|r| r.points.len() < 401), "stops in the reach ball before the horizon");
+
+    // A wrong rate is penalised by every metric, and scaling changes the units consistently.
+    let slow = Scaled::new(
+        BaseDynamics::Linear(LinearDynamics::planar(0.5, 0.0, [0.0, 0.0]).unwrap()),
+        1.0,
+        vec![0.0, 0.0],
+    )
+    .unwrap();
+    let (w, _) = score(&slow, &demos, &params).unwrap();
+    assert!(w.vrmse > 0.1 && w.dtwd > 0.01, "{w:?}");
+    // Same straight paths, different timing: SEA (an area between the paths) cannot see it.
+    assert!(w.sea < 1e-9, "{w:?}");
+    assert!(w.edot < 1e-6, "same directions: {w:?}");
+    assert_eq!(w.reached, 0, "rate 0.5 cannot reach 1% in 4 s");
+    let mm: Vec<Demonstration2> = demos
+        .iter()
+        .map(|d| Demonstration2 {
+            t: d.t.clone(),
+            pos: d.pos.iter().map(|p| [50.0 * p[0], 50.0 * p[1]]).collect(),
+            vel: d.vel.iter().map(|v| [50.0 * v[0], 50.0 * v[1]]).collect(),
+            acc: None,
+        })
+        .collect();
+    let mm_params = EvalParams {
+        scale: 50.0,
+        reach_radius: 0.5,
+        base: BaseChoice::Linear { rate: 0.5 },
+        ..EvalParams::default()
+    }
+    .check()
+    .unwrap();
+    let (v, _) = score(&fit_base(&mm, [0.0, 0.0], &mm_params).unwrap(), &mm, &mm_params).unwrap();
+    assert!((v.vrmse - 50.0 * w.vrmse).abs() < 1e-9 * v.vrmse, "{} vs {}", v.vrmse, w.vrmse);
+    assert!((v.dtwd - 50.0 * w.dtwd).abs() < 1e-6 * v.dtwd);
+    assert!((v.sea - 2500.0 * w.sea).abs() < 1e-6);
+}
+
+#[test]
+fn training_errors_are_reported_not_panics() {
+    let demos = curled_demos();
+    let params = unit_params().check().unwrap();
+    let base = fit_base(&demos, [0.0, 0.0], &params).unwrap();
+    let single = Demonstration2 { t: vec![0.0], pos: vec![[1.0, 0.0]], vel: vec![[0.0, 0.0]], acc: None };
+    let trained = train_gpmds(&base, &demos, &params).unwrap();
+    assert!(score(&trained.model, &[single], &params).is_err());
+    assert!(score(&trained.model, &[], &params).is_err());
+}
+
+#[test]
+fn gpmds_beats_the_linear_base_on_a_lasa_shape() {
+    let dir = std::path::Path::new(LASA);
+    if !dir.is_dir() {
+        eprintln!("skipping: ../shared/lasa not found");
+        return;
+    }
+    let shape = parse_lasa("Sshape", &std::fs::read(dir.join("Sshape.mat")).unwrap()).unwrap();
+    let params = EvalParams::default().check().unwrap();
+    let eval = evaluate(&shape.demos, [0.0, 0.0], &params).unwrap();
+    let (b, g) = (eval.base_scores, eval.gpmds_scores);
+    eprintln!(
+        "Sshape: base {b:?}\n        GP-MDS {g:?}; M {} of {}",
+        eval.trained.selected, eval.trained.collected
+    );
+    assert_eq!(eval.trained.collected, 7 * 200);
+    assert!(eval.trained.selected < eval.trained.collected / 2);
+    assert!(g.vrmse < 0.5 * b.vrmse && g.dtwd < b.dtwd && g.sea < b.sea);
+}
