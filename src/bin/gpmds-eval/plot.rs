@@ -38,11 +38,12 @@ pub fn frame(demos: &[Demonstration2]) -> Result<Rect, String> {
     Rect::new([lo[0] - pad, lo[1] - pad], [hi[0] + pad, hi[1] + pad]).map_err(|e| e.to_string())
 }
 
-/// White blended with the copper colour map by the influence `a` (clamped to [0, 1]).
+/// White blended with the copper colour map by the influence `a` (clamped to [0, 1]): white far from
+/// the data, a light copper tint where `a` is about 1, so the lines drawn over it stay readable.
 fn influence_colour(a: f64) -> RGBColor {
     let a = a.clamp(0.0, 1.0);
-    let RGBColor(r, g, b) = Copper::get_color(1.0 - 0.55 * a);
-    let w = 0.6 * a;
+    let RGBColor(r, g, b) = Copper::get_color(1.0 - 0.3 * a);
+    let w = 0.55 * a * a;
     let mix = |c: u8| ((1.0 - w) * 255.0 + w * f64::from(c)).round() as u8;
     RGBColor(mix(r), mix(g), mix(b))
 }
