@@ -21,7 +21,9 @@
 //! * GP-MDS: [`modulation`], [`selection`], [`guards`], [`model`] ([`model::GpMds`] implements
 //!   [`dynamics::Dynamics`] with the reshaped flow), [`session`] (strokes, undo/redo, save/load), [`io`];
 //! * demonstrations and data: [`demonstration`] (pen samples to `(x, xdot)`), [`recorded`], [`lasa`],
-//!   [`mat`], [`demo_csv`], [`metrics`].
+//!   [`mat`], [`demo_csv`], [`metrics`];
+//! * evaluation: [`scaling`] (train in normalised units, evaluate in data units), [`evaluation`] (fit a
+//!   base, train GP-MDS on demonstrations, reproduce them and score both; used by `gpmds-eval`).
 //!
 //! ## What is guaranteed, and what is not
 //! * **A single equilibrium.** The speed factor is floored, `1 + kappa_eff >= speed_floor > 0`, and a

@@ -7,6 +7,7 @@ use gpmds::integrate::Outcome;
 use gpmds::lasa::parse_lasa;
 use gpmds::recorded::Demonstration2;
 use gpmds::scaling::Scaled;
+use gpmds::seds::{ComponentCount, SedsParams};
 
 const LASA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/lasa");
 
@@ -114,6 +115,26 @@ fn a_system_scores_zero_on_its_own_trajectories() {
     assert!((v.vrmse - 50.0 * w.vrmse).abs() < 1e-9 * v.vrmse, "{} vs {}", v.vrmse, w.vrmse);
     assert!((v.dtwd - 50.0 * w.dtwd).abs() < 1e-6 * v.dtwd);
     assert!((v.sea - 2500.0 * w.sea).abs() < 1e-6);
+}
+
+#[test]
+fn the_seds_base_is_fitted_to_the_same_samples_and_reshaped() {
+    let demos = curled_demos();
+    let seds =
+        SedsParams { components: ComponentCount::Fixed(2), max_iterations: 60, ..SedsParams::default() };
+    let params = EvalParams { base: BaseChoice::Seds(seds), ..unit_params() }.check().unwrap();
+    let eval = evaluate(&demos, [0.0, 0.0], &params).unwrap();
+    let BaseDynamics::Seds(model) = eval.base.inner() else { panic!("expected a SEDS base") };
+    assert_eq!(model.components(), 2);
+    let linear = evaluate(&demos, [0.0, 0.0], &unit_params().check().unwrap()).unwrap();
+    let (s, g) = (eval.base_scores, eval.gpmds_scores);
+    eprintln!("synthetic SEDS: base {s:?}\n                GP-MDS {g:?}; M {}", eval.trained.selected);
+    assert!(s.vrmse < linear.base_scores.vrmse, "SEDS fits the curl better than the straight-in base");
+    // SEDS already fits this curl, so the selection keeps few points and GP-MDS does no harm.
+    assert!(eval.trained.selected < eval.trained.collected / 10, "M = {}", eval.trained.selected);
+    assert!(eval.trained.selected < linear.trained.selected);
+    assert!(g.vrmse <= 1.05 * s.vrmse, "GP-MDS {} vs SEDS {}", g.vrmse, s.vrmse);
+    assert!(g.all_reached(), "{g:?}");
 }
 
 #[test]
