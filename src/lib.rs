@@ -21,7 +21,9 @@
 //! * GP-MDS: [`modulation`], [`selection`], [`guards`], [`model`] ([`model::GpMds`] implements
 //!   [`dynamics::Dynamics`] with the reshaped flow), [`session`] (strokes, undo/redo, save/load), [`io`];
 //! * demonstrations and data: [`demonstration`] (pen samples to `(x, xdot)`), [`recorded`], [`lasa`],
-//!   [`mat`], [`demo_csv`], [`metrics`].
+//!   [`mat`], [`demo_csv`], [`metrics`];
+//! * evaluation: [`scaling`] (train in normalised units, evaluate in data units), [`evaluation`] (fit a
+//!   base, train GP-MDS on demonstrations, reproduce them and score both; used by `gpmds-eval`).
 //!
 //! ## What is guaranteed, and what is not
 //! * **A single equilibrium.** The speed factor is floored, `1 + kappa_eff >= speed_floor > 0`, and a
@@ -62,6 +64,7 @@ pub mod demo_csv;
 pub mod demonstration;
 pub mod dynamics;
 pub mod error;
+pub mod evaluation;
 pub mod field;
 pub mod geometry;
 pub mod gp;
@@ -76,6 +79,7 @@ pub mod metrics;
 pub mod model;
 pub mod modulation;
 pub mod recorded;
+pub mod scaling;
 pub mod seds;
 pub mod selection;
 pub mod session;
