@@ -2,6 +2,8 @@
 //!
 //! (crate docs are written in full with the model; see README.md meanwhile)
 
+#[cfg(feature = "app")]
+pub mod app;
 pub mod dynamics;
 pub mod error;
 

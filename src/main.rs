@@ -1,2 +1,23 @@
-//! Native and web entry points of the gpmds app.
-fn main() {}
+//! Native and web entry points of the gpmds app (each constructs [`gpmds::app::GpmdsApp`]).
+
+#[cfg(not(target_arch = "wasm32"))]
+fn main() -> eframe::Result {
+    let options = eframe::NativeOptions {
+        viewport: egui::ViewportBuilder::default().with_inner_size([1280.0, 800.0]).with_title("gpmds"),
+        renderer: eframe::Renderer::Glow,
+        ..Default::default()
+    };
+    eframe::run_native(
+        "gpmds",
+        options,
+        Box::new(|cc| {
+            gpmds::app::GpmdsApp::setup_context(&cc.egui_ctx);
+            Ok(Box::new(gpmds::app::GpmdsApp::new()))
+        }),
+    )
+}
+
+#[cfg(target_arch = "wasm32")]
+fn main() {
+    gpmds::app::web::start();
+}

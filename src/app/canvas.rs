@@ -1,0 +1,309 @@
+//! The drawing canvas: world <-> screen mapping, pan/zoom, and stroke capture in world coordinates.
+//!
+//! World coordinates are `[f64; 2]` with y pointing up; screen coordinates are egui points with y
+//! pointing down. [`View`] owns the mapping (a centre and a scale in points per world unit) and hands
+//! out an [`emath::RectTransform`] world -> screen whose source rectangle is flipped in y, plus its
+//! inverse. Strokes are recorded in world coordinates, so panning or zooming never moves them.
+
+use egui::emath::RectTransform;
+use egui::{Event, PointerButton, Pos2, Rect, Response, Sense, Ui, Vec2};
+
+use super::convert::{to_pos2, to_world};
+
+/// Smallest and largest scale (points per world unit) the view allows; keeps f32 screen maths exact
+/// enough and the streamline density bounded.
+const SCALE_RANGE: (f64, f64) = (1e-3, 1e6);
+
+/// Wheel sensitivity: zoom factor `exp(scroll_points * WHEEL_ZOOM)`.
+const WHEEL_ZOOM: f64 = 0.0025;
+
+/// An axis-aligned world rectangle (`min` <= `max` componentwise).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WorldRect {
+    /// Lower-left corner.
+    pub min: [f64; 2],
+    /// Upper-right corner.
+    pub max: [f64; 2],
+}
+
+impl WorldRect {
+    /// The rectangle centred on `c` with half-extents `h`.
+    pub fn from_center_half(c: [f64; 2], h: [f64; 2]) -> Self {
+        Self { min: [c[0] - h[0], c[1] - h[1]], max: [c[0] + h[0], c[1] + h[1]] }
+    }
+
+    /// Width and height.
+    pub fn size(&self) -> [f64; 2] {
+        [self.max[0] - self.min[0], self.max[1] - self.min[1]]
+    }
+
+    /// Whether `p` lies inside (closed).
+    pub fn contains(&self, p: [f64; 2]) -> bool {
+        (self.min[0]..=self.max[0]).contains(&p[0]) && (self.min[1]..=self.max[1]).contains(&p[1])
+    }
+
+    /// Whether `other` lies entirely inside `self`.
+    pub fn contains_rect(&self, other: &WorldRect) -> bool {
+        self.contains(other.min) && self.contains(other.max)
+    }
+
+    /// The smallest rectangle holding `self` and `p`.
+    pub fn union_point(self, p: [f64; 2]) -> Self {
+        Self {
+            min: [self.min[0].min(p[0]), self.min[1].min(p[1])],
+            max: [self.max[0].max(p[0]), self.max[1].max(p[1])],
+        }
+    }
+
+    /// `self` grown by `frac` of its size on every side.
+    pub fn expand(self, frac: f64) -> Self {
+        let [w, h] = self.size();
+        Self {
+            min: [self.min[0] - frac * w, self.min[1] - frac * h],
+            max: [self.max[0] + frac * w, self.max[1] + frac * h],
+        }
+    }
+}
+
+/// Centre and zoom of the canvas. The screen rectangle is supplied per frame (it follows the window).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct View {
+    /// World point shown at the centre of the canvas.
+    pub center: [f64; 2],
+    /// Points per world unit (same in x and y, so circles stay round).
+    pub scale: f64,
+}
+
+impl Default for View {
+    fn default() -> Self {
+        Self { center: [0.0, 0.0], scale: 150.0 }
+    }
+}
+
+impl View {
+    /// The world rectangle visible in `screen`. O(1).
+    pub fn visible(&self, screen: Rect) -> WorldRect {
+        let h =
+            [f64::from(screen.width()) / (2.0 * self.scale), f64::from(screen.height()) / (2.0 * self.scale)];
+        WorldRect::from_center_half(self.center, h)
+    }
+
+    /// World -> screen: `screen = to.min + (w - from.min) * to.size / from.size` with the source
+    /// rectangle's y flipped (its `min.y` is the world top), so world y up maps to screen y down.
+    /// The inverse (screen -> world) is `.inverse()`. O(1).
+    pub fn to_screen(&self, screen: Rect) -> RectTransform {
+        let v = self.visible(screen);
+        let from = Rect::from_min_max(to_pos2([v.min[0], v.max[1]]), to_pos2([v.max[0], v.min[1]]));
+        RectTransform::from_to(from, screen)
+    }
+
+    /// Zooms by `factor` keeping the world point under `anchor` (screen) fixed:
+    /// `c' = w + (c - w) s / s'` with `w` the anchored world point. The scale is clamped.
+    pub fn zoom_about(&mut self, screen: Rect, anchor: Pos2, factor: f64) {
+        if !(factor.is_finite() && factor > 0.0) {
+            return;
+        }
+        let w = to_world(self.to_screen(screen).inverse().transform_pos(anchor));
+        let new_scale = (self.scale * factor).clamp(SCALE_RANGE.0, SCALE_RANGE.1);
+        let k = self.scale / new_scale;
+        self.center = [w[0] + (self.center[0] - w[0]) * k, w[1] + (self.center[1] - w[1]) * k];
+        self.scale = new_scale;
+    }
+
+    /// Moves the content by `delta` screen points (drag right -> content moves right).
+    pub fn pan_points(&mut self, delta: Vec2) {
+        self.center[0] -= f64::from(delta.x) / self.scale;
+        self.center[1] += f64::from(delta.y) / self.scale;
+    }
+
+    /// Centres `bounds` in `screen` and picks the largest scale that shows all of it inside a margin of
+    /// `margin` points on every side.
+    pub fn fit(&mut self, screen: Rect, bounds: WorldRect, margin: f32) {
+        let [w, h] = bounds.size();
+        let avail = [
+            f64::from((screen.width() - 2.0 * margin).max(1.0)),
+            f64::from((screen.height() - 2.0 * margin).max(1.0)),
+        ];
+        let scale = (avail[0] / w.max(1e-9)).min(avail[1] / h.max(1e-9));
+        self.scale = scale.clamp(SCALE_RANGE.0, SCALE_RANGE.1);
+        self.center = [0.5 * (bounds.min[0] + bounds.max[0]), 0.5 * (bounds.min[1] + bounds.max[1])];
+    }
+}
+
+/// One captured pen sample: time (seconds, egui's input clock) and world position.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    /// Time stamp in seconds; non-decreasing within a stroke.
+    pub t: f64,
+    /// World position.
+    pub x: [f64; 2],
+}
+
+/// What happened on the canvas this frame.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct CanvasInput {
+    /// A left-button (or one-finger) stroke started this frame.
+    pub stroke_began: bool,
+    /// New samples of the current stroke, in time order.
+    pub samples: Vec<Sample>,
+    /// The current stroke ended this frame.
+    pub stroke_ended: bool,
+    /// The view (pan or zoom) changed.
+    pub view_changed: bool,
+    /// World position under the pointer, if it is over the canvas.
+    pub hover: Option<[f64; 2]>,
+}
+
+/// Stateful input handling for the canvas (it remembers the last sample of the stroke in progress).
+#[derive(Debug, Clone, Default)]
+pub struct CanvasInteraction {
+    last: Option<(f64, Pos2)>,
+}
+
+impl CanvasInteraction {
+    /// Allocates `rect` for the canvas, applies pan/zoom gestures to `view`, and reports stroke
+    /// samples. Left drag draws; middle drag or two fingers pan; wheel or pinch zoom about the pointer.
+    ///
+    /// Sample times: egui stamps a frame, not each event, so the `n` pointer moves that arrive in one
+    /// frame get times spread evenly over `(t_last, t_frame]`; the first sample is the press origin at
+    /// the press time. Moves shorter than one point are dropped. Cost O(events this frame).
+    pub fn handle(&mut self, ui: &mut Ui, rect: Rect, view: &mut View) -> (Response, CanvasInput) {
+        let response = ui.allocate_rect(rect, Sense::click_and_drag());
+        let mut out = CanvasInput::default();
+        let (time, scroll, zoom, touch, moves, press) = ui.input(|i| {
+            let moves: Vec<Pos2> = i
+                .events
+                .iter()
+                .filter_map(|e| match e {
+                    Event::PointerMoved(p) => Some(*p),
+                    _ => None,
+                })
+                .collect();
+            let press = i.pointer.press_origin().zip(i.pointer.press_start_time());
+            (i.time, i.smooth_scroll_delta, i.zoom_delta(), i.multi_touch(), moves, press)
+        });
+
+        // Pan and zoom.
+        if response.dragged_by(PointerButton::Middle) {
+            view.pan_points(response.drag_delta());
+            out.view_changed = true;
+        }
+        if let Some(t) = touch {
+            view.pan_points(t.translation_delta);
+            out.view_changed |= t.translation_delta != Vec2::ZERO;
+        }
+        if let Some(anchor) = response.hover_pos() {
+            let factor = (f64::from(scroll.y) * WHEEL_ZOOM).exp() * f64::from(zoom);
+            if (factor - 1.0).abs() > 1e-6 {
+                view.zoom_about(rect, anchor, factor);
+                out.view_changed = true;
+            }
+        }
+
+        // Strokes (recorded after the view update so samples use this frame's mapping).
+        let from_screen = view.to_screen(rect).inverse();
+        let world = |p: Pos2| to_world(from_screen.transform_pos(p));
+        let drawing = touch.is_none();
+        if response.drag_started_by(PointerButton::Primary) && drawing {
+            out.stroke_began = true;
+            let (origin, t0) =
+                press.unwrap_or((response.interact_pointer_pos().unwrap_or(rect.center()), time));
+            out.samples.push(Sample { t: t0, x: world(origin) });
+            self.last = Some((t0, origin));
+        }
+        let stopped = response.drag_stopped_by(PointerButton::Primary) || !drawing;
+        if self.last.is_some() && (response.dragged_by(PointerButton::Primary) || out.stroke_began || stopped)
+        {
+            self.push_moves(&moves, time, &world, &mut out.samples);
+            if stopped {
+                out.stroke_ended = true;
+                self.last = None;
+            }
+        }
+        out.hover = response.hover_pos().map(world);
+        (response, out)
+    }
+
+    fn push_moves(
+        &mut self,
+        moves: &[Pos2],
+        time: f64,
+        world: &impl Fn(Pos2) -> [f64; 2],
+        out: &mut Vec<Sample>,
+    ) {
+        let Some((t_last, mut p_last)) = self.last else {
+            return;
+        };
+        let fresh: Vec<Pos2> = moves
+            .iter()
+            .copied()
+            .filter(|p| {
+                let keep = p.distance(p_last) >= 1.0;
+                if keep {
+                    p_last = *p;
+                }
+                keep
+            })
+            .collect();
+        let n = fresh.len();
+        let mut t = t_last;
+        for (k, p) in fresh.into_iter().enumerate() {
+            t = t_last + (time - t_last).max(0.0) * (k + 1) as f64 / n as f64;
+            out.push(Sample { t, x: world(p) });
+        }
+        self.last = Some((t, p_last));
+    }
+}
+
+/// Screen position of a world point under `to_screen`. O(1).
+pub fn screen_of(to_screen: &RectTransform, w: [f64; 2]) -> Pos2 {
+    to_screen.transform_pos(to_pos2(w))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use egui::pos2;
+
+    fn screen() -> Rect {
+        Rect::from_min_size(pos2(100.0, 50.0), Vec2::new(400.0, 300.0))
+    }
+
+    #[test]
+    fn transform_flips_y_and_inverts() {
+        let view = View { center: [1.0, 2.0], scale: 100.0 };
+        let t = view.to_screen(screen());
+        assert_eq!(screen_of(&t, [1.0, 2.0]), screen().center());
+        let up = screen_of(&t, [1.0, 3.0]);
+        assert!((up.y - (screen().center().y - 100.0)).abs() < 1e-3, "{up:?}");
+        let back = to_world(t.inverse().transform_pos(pos2(130.0, 70.0)));
+        let again = screen_of(&t, back);
+        assert!(again.distance(pos2(130.0, 70.0)) < 1e-3);
+    }
+
+    #[test]
+    fn zoom_keeps_the_anchor_fixed_and_fit_shows_the_bounds() {
+        let mut view = View { center: [0.0, 0.0], scale: 50.0 };
+        let anchor = pos2(420.0, 80.0);
+        let before = to_world(view.to_screen(screen()).inverse().transform_pos(anchor));
+        view.zoom_about(screen(), anchor, 2.5);
+        let after = to_world(view.to_screen(screen()).inverse().transform_pos(anchor));
+        assert!((before[0] - after[0]).abs() < 1e-4 && (before[1] - after[1]).abs() < 1e-4);
+        assert_eq!(view.scale, 125.0);
+
+        let bounds = WorldRect { min: [-3.0, -1.0], max: [5.0, 1.0] };
+        view.fit(screen(), bounds, 20.0);
+        assert!(view.visible(screen()).contains_rect(&bounds));
+        assert!((view.scale - 360.0 / 8.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn pan_moves_content_with_the_pointer() {
+        let mut view = View::default();
+        let t0 = view.to_screen(screen());
+        let p0 = screen_of(&t0, [0.5, 0.5]);
+        view.pan_points(Vec2::new(30.0, -10.0));
+        let p1 = screen_of(&view.to_screen(screen()), [0.5, 0.5]);
+        assert!((p1 - p0 - Vec2::new(30.0, -10.0)).length() < 1e-3);
+    }
+}

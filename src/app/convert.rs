@@ -1,0 +1,29 @@
+//! f32 (egui's screen and paint types) <-> f64 (the core's world coordinates).
+//!
+//! World points live in `[f64; 2]` everywhere outside `src/app`. egui works in `f32`; these two helpers
+//! are the only place the precision changes. Both are O(1); the f64 -> f32 cast rounds to nearest and
+//! saturates to +-inf past `f32::MAX`, which the view never produces (it clamps its zoom).
+
+use egui::Pos2;
+
+/// `[x, y]` (f64, world) -> `Pos2` (f32) in the same frame; no axis flip (that is the view's job).
+pub fn to_pos2(w: [f64; 2]) -> Pos2 {
+    Pos2::new(w[0] as f32, w[1] as f32)
+}
+
+/// `Pos2` (f32) -> `[x, y]` (f64), exact (every f32 is an f64).
+pub fn to_world(p: Pos2) -> [f64; 2] {
+    [f64::from(p.x), f64::from(p.y)]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn round_trip_is_exact_for_f32_values() {
+        let p = Pos2::new(1.25, -3.5e3);
+        assert_eq!(to_pos2(to_world(p)), p);
+        assert_eq!(to_world(to_pos2([0.1, 2.0])), [f64::from(0.1f32), 2.0]);
+    }
+}

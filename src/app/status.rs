@@ -1,0 +1,126 @@
+//! What the app reports about itself each frame: frame CPU time percentiles and counters.
+//!
+//! [`FrameTimes`] is a fixed-size ring buffer of per-frame CPU times; [`StatusReport`] is the plain
+//! struct published after every frame (the web entry serialises it for `window.gpmdsStatus()`).
+
+use serde::Serialize;
+
+/// Ring buffer of the last `capacity` frame CPU times in milliseconds.
+///
+/// `push` is O(1); `percentile` copies and sorts the window, O(n log n) with n <= capacity (120 by
+/// default, so about a microsecond).
+#[derive(Debug, Clone)]
+pub struct FrameTimes {
+    samples: Vec<f32>,
+    next: usize,
+    capacity: usize,
+}
+
+impl Default for FrameTimes {
+    fn default() -> Self {
+        Self::with_capacity(120)
+    }
+}
+
+impl FrameTimes {
+    /// An empty buffer holding at most `capacity` samples (at least 1).
+    pub fn with_capacity(capacity: usize) -> Self {
+        let capacity = capacity.max(1);
+        Self { samples: Vec::with_capacity(capacity), next: 0, capacity }
+    }
+
+    /// Records one frame time (ms). Non-finite or negative values are ignored.
+    pub fn push(&mut self, ms: f32) {
+        if !(ms.is_finite() && ms >= 0.0) {
+            return;
+        }
+        if self.samples.len() < self.capacity {
+            self.samples.push(ms);
+        } else {
+            self.samples[self.next] = ms;
+        }
+        self.next = (self.next + 1) % self.capacity;
+    }
+
+    /// Number of samples currently held.
+    pub fn len(&self) -> usize {
+        self.samples.len()
+    }
+
+    /// True when no sample has been recorded.
+    pub fn is_empty(&self) -> bool {
+        self.samples.is_empty()
+    }
+
+    /// The `q`-quantile (`q` in [0, 1], clamped) by the nearest-rank rule: the smallest sample `s` with
+    /// at least `ceil(q n)` samples `<= s`. `None` when empty.
+    pub fn percentile(&self, q: f32) -> Option<f32> {
+        if self.samples.is_empty() {
+            return None;
+        }
+        let mut sorted = self.samples.clone();
+        sorted.sort_by(f32::total_cmp);
+        let n = sorted.len();
+        let rank = (q.clamp(0.0, 1.0) * n as f32).ceil() as usize;
+        sorted.get(rank.clamp(1, n) - 1).copied()
+    }
+}
+
+/// Counters and timings published after every frame.
+///
+/// Serialised (serde_json) for the browser tests; field names are part of that contract.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct StatusReport {
+    /// Frames drawn since start.
+    pub frames: u64,
+    /// Demonstration samples captured (all strokes).
+    pub collected: usize,
+    /// Samples the selection accepted into the GP (0 until the model is wired in).
+    pub selected: usize,
+    /// Samples the selection rejected.
+    pub rejected: usize,
+    /// Finished strokes.
+    pub strokes: usize,
+    /// Revision of the model and settings the render data was built from.
+    pub revision: u64,
+    /// Streamlines in the current render data.
+    pub streamlines: usize,
+    /// How many times the render data was rebuilt (stays put while nothing changes).
+    pub render_rebuilds: u64,
+    /// Median frame CPU time over the window (ms); `None` before the first measured frame.
+    pub frame_cpu_ms_p50: Option<f32>,
+    /// 95th percentile frame CPU time over the window (ms).
+    pub frame_cpu_ms_p95: Option<f32>,
+    /// The last error shown to the user, if any.
+    pub last_error: Option<String>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn percentiles_follow_nearest_rank_and_the_ring_forgets_old_samples() {
+        let mut t = FrameTimes::with_capacity(4);
+        assert_eq!(t.percentile(0.5), None);
+        for ms in [4.0, 1.0, 3.0, 2.0] {
+            t.push(ms);
+        }
+        assert_eq!(t.percentile(0.5), Some(2.0));
+        assert_eq!(t.percentile(0.95), Some(4.0));
+        assert_eq!(t.percentile(0.0), Some(1.0));
+        t.push(10.0); // overwrites 4.0
+        t.push(f32::NAN); // ignored
+        assert_eq!(t.len(), 4);
+        assert_eq!(t.percentile(1.0), Some(10.0));
+        assert_eq!(t.percentile(0.75), Some(3.0));
+    }
+
+    #[test]
+    fn report_serialises_with_the_documented_field_names() {
+        let json = serde_json::to_string(&StatusReport { frames: 3, ..Default::default() }).unwrap();
+        for key in ["\"frames\":3", "\"collected\"", "\"frame_cpu_ms_p95\":null", "\"last_error\":null"] {
+            assert!(json.contains(key), "{json} lacks {key}");
+        }
+    }
+}

@@ -1,0 +1,110 @@
+//! Browser entry (wasm32 only): starts eframe on the page's canvas, removes the loading text, shows
+//! start failures and panics in the page, and exposes `window.gpmdsStatus()`.
+//!
+//! `gpmdsStatus()` returns the app's latest [`StatusReport`](super::status::StatusReport) as a JSON
+//! string; the app publishes it after every frame into a shared `Rc<RefCell<..>>` that the JS closure
+//! reads (single-threaded, so the borrow never contends; a failed borrow reports an error instead).
+
+use eframe::wasm_bindgen::closure::Closure;
+use eframe::wasm_bindgen::{JsCast as _, JsValue};
+
+use super::{GpmdsApp, StatusSink};
+
+/// Id of the `<canvas>` in `web/index.html`.
+const CANVAS_ID: &str = "gpmds_canvas";
+/// Id of the loading message, removed once the app runs.
+const LOADING_ID: &str = "loading_text";
+/// Id of the (initially hidden) error box.
+const ERROR_ID: &str = "gpmds_error";
+
+/// Starts the app. Call once from `main` on wasm32.
+pub fn start() {
+    // Redirect `log` to the console (info and above; warnings/errors become console.warn/error).
+    eframe::WebLogger::init(log::LevelFilter::Info).ok();
+    let sink = StatusSink::default();
+    // Installs eframe's panic handler; ours chains after it.
+    let runner = eframe::WebRunner::new();
+    install_panic_reporter(sink.clone());
+    if let Err(e) = expose_status(sink.clone()) {
+        show_error(&format!("could not install window.gpmdsStatus: {}", describe(&e)));
+    }
+    wasm_bindgen_futures::spawn_local(async move {
+        match start_on_canvas(&runner, sink.clone()).await {
+            Ok(()) => {
+                if let Some(el) = element(LOADING_ID) {
+                    el.remove();
+                }
+            }
+            Err(msg) => {
+                log::error!("gpmds failed to start: {msg}");
+                if let Ok(mut s) = sink.try_borrow_mut() {
+                    s.last_error = Some(msg.clone());
+                }
+                if let Some(el) = element(LOADING_ID) {
+                    el.remove();
+                }
+                show_error(&format!("The app failed to start: {msg}"));
+            }
+        }
+    });
+}
+
+async fn start_on_canvas(runner: &eframe::WebRunner, sink: StatusSink) -> Result<(), String> {
+    let canvas = element(CANVAS_ID)
+        .ok_or_else(|| format!("no element #{CANVAS_ID} in the page"))?
+        .dyn_into::<web_sys::HtmlCanvasElement>()
+        .map_err(|_| format!("#{CANVAS_ID} is not a <canvas>"))?;
+    runner
+        .start(
+            canvas,
+            eframe::WebOptions::default(),
+            Box::new(move |cc| {
+                GpmdsApp::setup_context(&cc.egui_ctx);
+                Ok(Box::new(GpmdsApp::new().with_status_sink(sink)))
+            }),
+        )
+        .await
+        .map_err(|e| describe(&e))
+}
+
+/// `window.gpmdsStatus = () => JSON string`.
+fn expose_status(sink: StatusSink) -> Result<(), JsValue> {
+    let window = web_sys::window().ok_or_else(|| JsValue::from_str("no window"))?;
+    let closure = Closure::<dyn Fn() -> String>::new(move || match sink.try_borrow() {
+        Ok(status) => serde_json::to_string(&*status)
+            .unwrap_or_else(|e| format!("{{\"last_error\":\"status serialisation failed: {e}\"}}")),
+        Err(_) => "{\"last_error\":\"status is being written\"}".to_owned(),
+    });
+    js_sys::Reflect::set(&window, &JsValue::from_str("gpmdsStatus"), closure.as_ref())?;
+    // The page lives as long as the app: leak the closure on purpose.
+    closure.forget();
+    Ok(())
+}
+
+/// After eframe's own hook (which logs the panic), also show it in the page and in the status.
+fn install_panic_reporter(sink: StatusSink) {
+    let previous = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        previous(info);
+        let msg = format!("panic: {info}");
+        if let Ok(mut s) = sink.try_borrow_mut() {
+            s.last_error = Some(msg.clone());
+        }
+        show_error(&format!("The app crashed ({msg}). Reload the page to start again."));
+    }));
+}
+
+fn element(id: &str) -> Option<web_sys::Element> {
+    web_sys::window()?.document()?.get_element_by_id(id)
+}
+
+fn show_error(text: &str) {
+    if let Some(el) = element(ERROR_ID) {
+        el.set_text_content(Some(text));
+        let _ = el.remove_attribute("hidden");
+    }
+}
+
+fn describe(v: &JsValue) -> String {
+    v.as_string().unwrap_or_else(|| format!("{v:?}"))
+}

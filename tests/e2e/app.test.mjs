@@ -1,0 +1,136 @@
+// Browser end-to-end test of the release web build (dist/, from `trunk build --release`), driven by
+// playwright-core in Debian's headless chromium (WebGL2 through SwiftShader).
+// Run: node --test tests/e2e/
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import fs from 'node:fs/promises';
+import os from 'node:os';
+import path from 'node:path';
+import { fileURLToPath } from 'node:url';
+import { chromium } from 'playwright-core';
+import { decodePng, pixel, colourDistance } from './lib/png.mjs';
+import { serveDir } from './lib/server.mjs';
+
+const ROOT = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
+const DIST = path.join(ROOT, 'dist');
+const ARTIFACTS = path.join(ROOT, 'test-artifacts');
+const CHROMIUM = process.env.CHROMIUM_PATH ?? '/usr/bin/chromium';
+const VIEWPORT = { width: 1280, height: 800 };
+// The side panel is 270 points wide; everything right of it is the canvas.
+const CANVAS = { left: 280, top: 10, right: VIEWPORT.width - 10, bottom: VIEWPORT.height - 10 };
+
+let server, context, page, profile;
+const consoleErrors = [];
+const pageErrors = [];
+
+async function status() {
+  const text = await page.evaluate(() => window.gpmdsStatus());
+  return JSON.parse(text);
+}
+
+async function screenshot(name) {
+  const buf = await page.screenshot({ path: path.join(ARTIFACTS, name) });
+  return decodePng(buf);
+}
+
+before(async () => {
+  await fs.access(path.join(DIST, 'index.html')).catch(() => {
+    throw new Error('dist/index.html missing: run `trunk build --release` first');
+  });
+  await fs.mkdir(ARTIFACTS, { recursive: true });
+  server = await serveDir(DIST);
+  profile = await fs.mkdtemp(path.join(os.tmpdir(), 'gpmds-chromium-'));
+  context = await chromium.launchPersistentContext(profile, {
+    executablePath: CHROMIUM,
+    headless: true,
+    viewport: VIEWPORT,
+    deviceScaleFactor: 1,
+    args: ['--no-sandbox', '--disable-gpu', '--enable-unsafe-swiftshader', '--disable-dev-shm-usage'],
+  });
+  page = context.pages()[0] ?? (await context.newPage());
+  page.on('console', (msg) => {
+    if (msg.type() === 'error') consoleErrors.push(msg.text());
+  });
+  page.on('pageerror', (err) => pageErrors.push(String(err)));
+  await page.goto(server.url, { waitUntil: 'load' });
+  await page.waitForFunction(
+    () => typeof window.gpmdsStatus === 'function' && JSON.parse(window.gpmdsStatus()).frames > 2,
+    null,
+    { timeout: 90_000 },
+  );
+});
+
+after(async () => {
+  await context?.close();
+  await server?.close();
+  if (profile) await fs.rm(profile, { recursive: true, force: true });
+});
+
+test('the app starts: loading text gone, no error box', async () => {
+  assert.equal(await page.locator('#loading_text').count(), 0, 'loading text still shown');
+  assert.equal(await page.locator('#gpmds_error').isVisible(), false, 'error box is visible');
+});
+
+test('gpmdsStatus() is JSON with the documented fields, and frames advance', async () => {
+  const s1 = await status();
+  for (const key of ['frames', 'collected', 'selected', 'rejected', 'revision', 'frame_cpu_ms_p95', 'last_error']) {
+    assert.ok(key in s1, `status lacks ${key}: ${JSON.stringify(s1)}`);
+  }
+  assert.equal(s1.last_error, null);
+  assert.equal(typeof s1.frames, 'number');
+  // egui repaints on input: hovering the canvas must produce new frames.
+  for (let i = 0; i < 5; i++) await page.mouse.move(600 + 20 * i, 400);
+  await page.waitForFunction((f) => JSON.parse(window.gpmdsStatus()).frames > f, s1.frames, { timeout: 20_000 });
+  const s2 = await status();
+  assert.ok(s2.frames > s1.frames, `frames ${s1.frames} -> ${s2.frames}`);
+  assert.ok(s2.streamlines > 10, `only ${s2.streamlines} streamlines`);
+});
+
+test('the canvas is not blank', async () => {
+  const img = await screenshot('app-initial.png');
+  const bg = pixel(img, CANVAS.left + 5, CANVAS.bottom - 40);
+  let differing = 0, total = 0;
+  const colours = new Set();
+  for (let y = CANVAS.top; y < CANVAS.bottom; y += 3) {
+    for (let x = CANVAS.left; x < CANVAS.right; x += 3) {
+      const p = pixel(img, x, y);
+      total++;
+      if (colourDistance(p, bg) > 30) differing++;
+      colours.add((p[0] >> 3) * 1024 + (p[1] >> 3) * 32 + (p[2] >> 3));
+    }
+  }
+  const fraction = differing / total;
+  assert.ok(fraction > 0.03, `only ${(100 * fraction).toFixed(2)}% of canvas pixels differ from the background`);
+  assert.ok(colours.size > 40, `only ${colours.size} distinct colours`);
+});
+
+test('a left drag draws a stroke along its path', async () => {
+  const before = await screenshot('app-before-drag.png');
+  const s0 = await status();
+  const a = { x: 700, y: 250 };
+  const b = { x: 1050, y: 560 };
+  await page.mouse.move(a.x, a.y);
+  await page.mouse.down();
+  await page.mouse.move(b.x, b.y, { steps: 25 });
+  await page.mouse.up();
+  await page.waitForFunction((n) => JSON.parse(window.gpmdsStatus()).strokes > n, s0.strokes, { timeout: 20_000 });
+  // Move away so the hover read-out is the only thing that changes near the pointer.
+  await page.mouse.move(CANVAS.left + 40, CANVAS.top + 40);
+  const s1 = await status();
+  assert.ok(s1.collected >= s0.collected + 10, `collected ${s0.collected} -> ${s1.collected}`);
+  assert.ok(s1.revision > s0.revision, `revision ${s0.revision} -> ${s1.revision}`);
+  const afterImg = await screenshot('app-after-drag.png');
+  let changed = 0;
+  const n = 40;
+  for (let k = 2; k < n - 2; k++) {
+    const x = a.x + ((b.x - a.x) * k) / n;
+    const y = a.y + ((b.y - a.y) * k) / n;
+    if (colourDistance(pixel(before, x, y), pixel(afterImg, x, y)) > 40) changed++;
+  }
+  assert.ok(changed >= 0.8 * (n - 4), `only ${changed}/${n - 4} points along the drag changed colour`);
+});
+
+test('no console errors or page errors', () => {
+  assert.deepEqual(pageErrors, [], `page errors: ${pageErrors.join('\n')}`);
+  assert.deepEqual(consoleErrors, [], `console errors: ${consoleErrors.join('\n')}`);
+});
