@@ -26,6 +26,13 @@ pub fn viridis(t: f32) -> Color32 {
     Color32::from_rgb(mix(0), mix(1), mix(2))
 }
 
+/// The flow-speed colour: viridis without its darkest fifth (which vanishes on the dark canvas),
+/// `flow(t) = viridis(0.2 + 0.8 clamp(t, 0, 1))`. O(1).
+pub fn flow(t: f32) -> Color32 {
+    let t = if t.is_nan() { 0.0 } else { t.clamp(0.0, 1.0) };
+    viridis(0.2 + 0.8 * t)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -37,5 +44,7 @@ mod tests {
         assert_eq!(viridis(7.0), viridis(1.0));
         assert_eq!(viridis(f32::NAN), viridis(0.0));
         assert_eq!(viridis(0.5), Color32::from_rgb(33, 144, 141));
+        assert_eq!(flow(-1.0), viridis(0.2));
+        assert_eq!(flow(2.0), viridis(1.0));
     }
 }

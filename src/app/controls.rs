@@ -118,8 +118,9 @@ pub fn base_section(ui: &mut Ui, base: &mut BaseSettings) -> bool {
 /// The display section.
 pub fn display_section(ui: &mut Ui, display: &mut DisplaySettings) -> bool {
     let before = *display;
-    ui.add(egui::Slider::new(&mut display.spacing_px, 12.0..=60.0).text("line spacing (px)"));
-    ui.add(egui::Slider::new(&mut display.line_width, 0.5..=3.0).text("line width"));
+    ui.label("Streamlines");
+    ui.add(egui::Slider::new(&mut display.spacing_px, 12.0..=60.0).text("spacing (px)"));
+    ui.add(egui::Slider::new(&mut display.line_width, 0.5..=3.0).text("width (px)"));
     ui.checkbox(&mut display.arrows, "arrows");
     ui.checkbox(&mut display.axes, "grid and axes");
     *display != before
@@ -134,9 +135,7 @@ pub fn actions_section(ui: &mut Ui, strokes: usize) -> (bool, bool, bool) {
         out.2 = ui.add_enabled(strokes > 0, egui::Button::new("Clear")).clicked();
     });
     ui.label(
-        RichText::new("Left-drag: demonstrate · middle-drag / two fingers: pan · wheel / pinch: zoom")
-            .small()
-            .weak(),
+        RichText::new("left-drag: demonstrate\nmiddle-drag or two fingers: pan\nwheel or pinch: zoom").weak(),
     );
     out
 }

@@ -4,7 +4,7 @@ use egui::{
     Align2, Color32, CornerRadius, FontId, Painter, Pos2, Rect, Stroke, StrokeKind, Vec2, pos2, vec2,
 };
 
-use super::colormap::viridis;
+use super::colormap::flow;
 
 /// Colours the legend shares with the canvas painters.
 #[derive(Debug, Clone, Copy)]
@@ -57,7 +57,7 @@ pub fn paint(painter: &Painter, canvas: Rect, speed_range: (f64, f64), style: Le
     let w = bar.width() / n as f32;
     for i in 0..n {
         let cell = Rect::from_min_size(bar.min + vec2(i as f32 * w, 0.0), vec2(w + 0.5, bar.height()));
-        painter.rect_filled(cell, CornerRadius::ZERO, viridis(i as f32 / (n - 1) as f32));
+        painter.rect_filled(cell, CornerRadius::ZERO, flow(i as f32 / (n - 1) as f32));
     }
     let fmt = |v: f64| if v.abs() >= 100.0 { format!("{v:.0}") } else { format!("{v:.2}") };
     painter.text(

@@ -237,13 +237,12 @@ impl GpmdsApp {
         };
         legend::paint(&painter, rect, speed_range, style);
         if let Some(w) = input.hover {
-            painter.text(
-                rect.right_bottom() - egui::vec2(10.0, 8.0),
-                Align2::RIGHT_BOTTOM,
-                format!("x = {:.3}, y = {:.3}", w[0], w[1]),
-                FontId::monospace(11.0),
-                palette::TEXT,
-            );
+            let text = format!("x = {:.3}   y = {:.3}", w[0], w[1]);
+            let galley = painter.layout_no_wrap(text, FontId::monospace(11.0), palette::TEXT);
+            let at =
+                Align2::RIGHT_BOTTOM.anchor_size(rect.right_bottom() - egui::vec2(12.0, 24.0), galley.size());
+            painter.rect_filled(at.expand(4.0), 4.0, palette::LEGEND_BG);
+            painter.galley(at.min, galley, palette::TEXT);
         }
         self.status.streamlines = streamlines;
     }

@@ -9,7 +9,7 @@ use egui::emath::RectTransform;
 use egui::{Color32, Painter, Shape, Stroke, Vec2};
 
 use super::canvas::{WorldRect, screen_of};
-use super::colormap::viridis;
+use super::colormap::flow;
 
 /// Zoom ratio (either way) beyond which streamlines are rebuilt at the new density.
 const REZOOM: f64 = 1.6;
@@ -181,7 +181,7 @@ fn placeholder_streamlines(field: &dyn Dynamics, domain: WorldRect, d_sep: f64) 
     lines
 }
 
-/// Paints the streamlines: chunks of about eight segments coloured by their mean speed (viridis over
+/// Paints the streamlines: chunks of about eight segments coloured by their mean speed (`colormap::flow` over
 /// `speed_range`), plus an arrowhead every ~`arrow_every` points along each line. O(total points).
 pub fn paint_streamlines(
     painter: &Painter,
@@ -192,7 +192,7 @@ pub fn paint_streamlines(
 ) {
     let (lo, hi) = data.speed_range;
     let colour_of = |s: f64| {
-        let c = viridis(((s - lo) / (hi - lo)) as f32);
+        let c = flow(((s - lo) / (hi - lo)) as f32);
         Color32::from_rgba_unmultiplied(c.r(), c.g(), c.b(), 230)
     };
     let mut shapes = Vec::new();

@@ -17,6 +17,12 @@ const LOADING_ID: &str = "loading_text";
 /// Id of the (initially hidden) error box.
 const ERROR_ID: &str = "gpmds_error";
 
+thread_local! {
+    /// The status the panic hook writes into (panic hooks must be `Send + Sync`, an `Rc` is not; wasm
+    /// has one thread, so a thread-local reaches the same value).
+    static PANIC_SINK: std::cell::RefCell<Option<StatusSink>> = const { std::cell::RefCell::new(None) };
+}
+
 /// Starts the app. Call once from `main` on wasm32.
 pub fn start() {
     // Redirect `log` to the console (info and above; warnings/errors become console.warn/error).
@@ -83,13 +89,19 @@ fn expose_status(sink: StatusSink) -> Result<(), JsValue> {
 
 /// After eframe's own hook (which logs the panic), also show it in the page and in the status.
 fn install_panic_reporter(sink: StatusSink) {
+    let _ = PANIC_SINK.try_with(|slot| slot.replace(Some(sink)));
     let previous = std::panic::take_hook();
     std::panic::set_hook(Box::new(move |info| {
         previous(info);
         let msg = format!("panic: {info}");
-        if let Ok(mut s) = sink.try_borrow_mut() {
-            s.last_error = Some(msg.clone());
-        }
+        let _ = PANIC_SINK.try_with(|slot| {
+            if let Ok(slot) = slot.try_borrow()
+                && let Some(sink) = slot.as_ref()
+                && let Ok(mut s) = sink.try_borrow_mut()
+            {
+                s.last_error = Some(msg.clone());
+            }
+        });
         show_error(&format!("The app crashed ({msg}). Reload the page to start again."));
     }));
 }
