@@ -98,3 +98,25 @@ fn panning_moves_the_view_but_not_the_stroke_and_undo_removes_it() {
     assert!(h.state().strokes().is_empty());
     assert_eq!(h.state().status().strokes, 0);
 }
+
+#[test]
+fn zoom_about_the_pointer_keeps_the_world_point_under_it() {
+    let mut h = harness();
+    left_drag(&mut h, pos2(500.0, 400.0), pos2(700.0, 300.0), 10);
+    let anchor = pos2(650.0, 450.0);
+    h.hover_at(anchor);
+    h.run_steps(2);
+    let w_before = h.state().screen_to_world(anchor).unwrap();
+    let end = h.state().strokes()[0].samples.last().unwrap().x;
+    let d_before = h.state().world_to_screen(end).unwrap().distance(anchor);
+
+    h.event(Event::Zoom(2.0));
+    h.run_steps(2);
+
+    let app = h.state();
+    let w_after = app.screen_to_world(anchor).unwrap();
+    assert!((w_after[0] - w_before[0]).abs() < 1e-3 && (w_after[1] - w_before[1]).abs() < 1e-3);
+    let d_after = app.world_to_screen(end).unwrap().distance(anchor);
+    assert!((d_after / d_before - 2.0).abs() < 0.02, "distance {d_before} -> {d_after}");
+    assert_eq!(app.strokes().len(), 1, "zooming must not draw");
+}

@@ -148,6 +148,8 @@ pub struct CanvasInput {
     pub samples: Vec<Sample>,
     /// The current stroke ended this frame.
     pub stroke_ended: bool,
+    /// The current stroke was abandoned (a second finger turned it into a pan/pinch): discard it.
+    pub stroke_cancelled: bool,
     /// The view (pan or zoom) changed.
     pub view_changed: bool,
     /// World position under the pointer, if it is over the canvas.
@@ -211,7 +213,11 @@ impl CanvasInteraction {
             out.samples.push(Sample { t: t0, x: world(origin) });
             self.last = Some((t0, origin));
         }
-        let stopped = response.drag_stopped_by(PointerButton::Primary) || !drawing;
+        if self.last.is_some() && !drawing {
+            out.stroke_cancelled = true;
+            self.last = None;
+        }
+        let stopped = response.drag_stopped_by(PointerButton::Primary);
         if self.last.is_some() && (response.dragged_by(PointerButton::Primary) || out.stroke_began || stopped)
         {
             self.push_moves(&moves, time, &world, &mut out.samples);

@@ -195,6 +195,9 @@ impl GpmdsApp {
         if input.stroke_began {
             self.current = Some(CapturedStroke::default());
         }
+        if input.stroke_cancelled {
+            self.current = None;
+        }
         if let Some(cur) = &mut self.current {
             cur.samples.extend_from_slice(&input.samples);
         }
