@@ -59,6 +59,8 @@
 //! # Ok::<(), gpmds::Error>(())
 //! ```
 
+#[cfg(feature = "app")]
+pub mod app;
 pub mod cholesky;
 pub mod demo_csv;
 pub mod demonstration;
