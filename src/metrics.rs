@@ -80,23 +80,19 @@ pub fn vrmse_with<const D: usize>(
     demos: &[Demonstration<D>],
     mut model: impl FnMut(&[f64; D]) -> [f64; D],
 ) -> Result<f64> {
+    mean_over_demos(demos, |d| {
+        let sq: f64 = d.pos.iter().zip(&d.vel).map(|(x, v)| dist(&model(x), v).powi(2)).sum();
+        (sq / d.pos.len() as f64).sqrt()
+    })
+}
+
+/// `(1/K) sum_k per_demo(demo_k)` after checking the demonstrations.
+fn mean_over_demos<const D: usize>(
+    demos: &[Demonstration<D>],
+    per_demo: impl FnMut(&Demonstration<D>) -> f64,
+) -> Result<f64> {
     check_demos(demos)?;
-    let total: f64 = demos
-        .iter()
-        .map(|d| {
-            let sq: f64 = d
-                .pos
-                .iter()
-                .zip(&d.vel)
-                .map(|(x, v)| {
-                    let e = dist(&model(x), v);
-                    e * e
-                })
-                .sum();
-            (sq / d.pos.len() as f64).sqrt()
-        })
-        .sum();
-    Ok(total / demos.len() as f64)
+    Ok(demos.iter().map(per_demo).sum::<f64>() / demos.len() as f64)
 }
 
 /// Directional error of one pair of velocities, `|1 - cos θ|` with `cos θ = u·v / (|u| |v|)`, in
@@ -131,15 +127,10 @@ pub fn edot_with<const D: usize>(
     demos: &[Demonstration<D>],
     mut model: impl FnMut(&[f64; D]) -> [f64; D],
 ) -> Result<f64> {
-    check_demos(demos)?;
-    let total: f64 = demos
-        .iter()
-        .map(|d| {
-            let sum: f64 = d.pos.iter().zip(&d.vel).map(|(x, v)| direction_error(&model(x), v)).sum();
-            sum / d.pos.len() as f64
-        })
-        .sum();
-    Ok(total / demos.len() as f64)
+    mean_over_demos(demos, |d| {
+        let sum: f64 = d.pos.iter().zip(&d.vel).map(|(x, v)| direction_error(&model(x), v)).sum();
+        sum / d.pos.len() as f64
+    })
 }
 
 /// Dynamic-time-warping distance between point sequences `a` (length n) and `b` (length m) with the

@@ -1,29 +1,14 @@
 //! End to end on real handwriting: GP-MDS trained on a LASA shape beats its linear base on Vrmse.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::print_stderr)]
 
-use gpmds::dynamics::{BaseDynamics, Dynamics, LinearDynamics};
+use gpmds::dynamics::{BaseDynamics, LinearDynamics};
 use gpmds::lasa::parse_lasa;
 use gpmds::metrics::vrmse;
 use gpmds::model::{GpMds, ModelSettings};
+use gpmds::scaling::Scaled;
 
 const LASA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/lasa");
 const SCALE: f64 = 50.0;
-
-/// A model trained in coordinates divided by `SCALE`, evaluated in the data's units.
-struct Scaled<'a>(&'a dyn Dynamics, [f64; 2]);
-
-impl Dynamics for Scaled<'_> {
-    fn dim(&self) -> usize {
-        2
-    }
-    fn attractor(&self) -> &[f64] {
-        &self.1
-    }
-    fn velocity_into(&self, x: &[f64], out: &mut [f64]) {
-        self.0.velocity_into(&[x[0] / SCALE, x[1] / SCALE], out);
-        out.iter_mut().for_each(|v| *v *= SCALE);
-    }
-}
 
 #[test]
 fn gpmds_beats_the_linear_base_on_lasa_shapes() {
@@ -44,13 +29,13 @@ fn gpmds_beats_the_linear_base_on_lasa_shapes() {
                 offered += 1;
             }
         }
-        let base_err = vrmse(&shape.demos, &Scaled(&base, [0.0, 0.0])).unwrap();
-        let model_err = vrmse(&shape.demos, &Scaled(&model, [0.0, 0.0])).unwrap();
+        let model_len = model.len();
+        let base_err = vrmse(&shape.demos, &Scaled::new(base, SCALE, vec![0.0, 0.0]).unwrap()).unwrap();
+        let model_err = vrmse(&shape.demos, &Scaled::new(model, SCALE, vec![0.0, 0.0]).unwrap()).unwrap();
         eprintln!(
-            "{name}: {} of {offered} samples selected; Vrmse base {base_err:.2}, GP-MDS {model_err:.2}",
-            model.len()
+            "{name}: {model_len} of {offered} samples selected; Vrmse base {base_err:.2}, GP-MDS {model_err:.2}"
         );
-        assert!(model.len() < offered / 2, "selection kept {} of {offered}", model.len());
+        assert!(model_len < offered / 2, "selection kept {model_len} of {offered}");
         assert!(model_err < 0.5 * base_err, "{name}: GP-MDS {model_err} vs base {base_err}");
     }
 }
