@@ -1,5 +1,6 @@
 //! SEDS training cost on seeded synthetic 2-D demonstrations (7 x 100 pairs, K = 5), next to its EM
-//! initialisation alone (the baseline every SEDS fit pays) and one field evaluation.
+//! initialisation alone (the baseline every SEDS fit pays), one field evaluation, and one LASA shape
+//! (NShape, 7 demonstrations subsampled to 200 pairs each) when ../shared/lasa is present.
 #![allow(missing_docs, clippy::unwrap_used, clippy::expect_used)]
 
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
@@ -43,7 +44,30 @@ fn bench(c: &mut Criterion) {
     eprintln!("trained: {} L-BFGS iterations, training MSE {:.5}", progress.iteration, progress.loss);
     group.sample_size(100);
     group.bench_function("velocity_k5", |b| b.iter(|| model.velocity(black_box(&[0.4, -1.1]))));
+    group.sample_size(10);
+    match lasa_nshape() {
+        Some(data) => {
+            group.bench_function("train_k5_lasa_nshape_7x200pairs", |b| {
+                b.iter_batched(|| data.clone(), |d| Seds::fit(&d, &params).unwrap(), BatchSize::SmallInput)
+            });
+        }
+        None => eprintln!("skipping the LASA case: ../shared/lasa not found"),
+    }
     group.finish();
+}
+
+/// NShape's 7 demonstrations, every 5th sample, in coordinates divided by 50 (as `gpmds-eval`).
+fn lasa_nshape() -> Option<TrainingSet> {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/lasa/NShape.mat");
+    let shape = gpmds::lasa::parse_lasa("NShape", &std::fs::read(path).ok()?).ok()?;
+    let pairs: Vec<([f64; 2], [f64; 2])> = shape
+        .demos
+        .iter()
+        .flat_map(|d| {
+            d.pos.iter().zip(&d.vel).step_by(5).map(|(p, v)| (p.map(|c| c / 50.0), v.map(|c| c / 50.0)))
+        })
+        .collect();
+    TrainingSet::from_pairs(&pairs, [0.0, 0.0]).ok()
 }
 
 criterion_group!(benches, bench);
