@@ -19,7 +19,7 @@
 //! * numerics: [`kernel`], [`cholesky`] (packed, growable factor), [`gp`] (incremental GP, likelihood,
 //!   hyperparameter fit, grid evaluation), [`spatial`] (cut-off index);
 //! * GP-MDS: [`modulation`], [`selection`], [`guards`], [`model`] ([`model::GpMds`] implements
-//!   [`dynamics::Dynamics`] with the reshaped flow), [`session`] (strokes, undo/redo, save/load), [`io`];
+//!   [`dynamics::Dynamics`] with the reshaped flow), [`session`] (strokes, undo/redo, save/load), [`share`] (sessions as links), [`io`];
 //! * demonstrations and data: [`demonstration`] (pen samples to `(x, xdot)`), [`recorded`], [`lasa`],
 //!   [`mat`], [`demo_csv`], [`metrics`];
 //! * evaluation: [`scaling`] (train in normalised units, evaluate in data units), [`evaluation`] (fit a
@@ -85,6 +85,7 @@ pub mod scaling;
 pub mod seds;
 pub mod selection;
 pub mod session;
+pub mod share;
 pub mod spatial;
 pub mod stability;
 
