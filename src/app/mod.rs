@@ -14,6 +14,10 @@ mod render;
 pub mod status;
 #[cfg(target_arch = "wasm32")]
 pub mod web;
+// Demonstrations, sharing and SEDS jobs (wt-appio).
+pub mod demos;
+pub mod seds_job;
+pub mod share_io;
 
 use std::cell::RefCell;
 use std::rc::Rc;
