@@ -273,3 +273,40 @@ proptest! {
         prop_assert!(model.max_symmetric_eigenvalue() <= -margin * 1.3 / 0.7 * (1.0 - 1e-9));
     }
 }
+
+/// On real handwriting (NShape), SEDS beats the linear base used by the evaluation on Vrmse, and its
+/// rollouts from the demonstrations' starts reach the attractor.
+#[test]
+fn seds_beats_the_linear_system_on_a_lasa_shape() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/lasa/NShape.mat");
+    let Ok(bytes) = std::fs::read(path) else {
+        eprintln!("skipping: ../shared/lasa not found");
+        return;
+    };
+    let shape = gpmds::lasa::parse_lasa("NShape", &bytes).unwrap();
+    let scale = 50.0;
+    let pairs: Vec<([f64; 2], [f64; 2])> = shape
+        .demos
+        .iter()
+        .flat_map(|d| {
+            d.pos
+                .iter()
+                .zip(&d.vel)
+                .step_by(5)
+                .map(move |(p, v)| (p.map(|c| c / scale), v.map(|c| c / scale)))
+        })
+        .collect();
+    let data = TrainingSet::from_pairs(&pairs, [0.0, 0.0]).unwrap();
+    let (seds, _) = Seds::fit(&data, &SedsParams::default().check().unwrap()).unwrap();
+    let linear = gpmds::dynamics::LinearDynamics::planar(1.5, 0.0, [0.0, 0.0]).unwrap();
+    let (e_seds, e_lin) = (rmse(&seds, &data), rmse(&linear, &data));
+    eprintln!("NShape velocity RMSE (scaled units): SEDS {e_seds:.3}, linear {e_lin:.3}");
+    assert!(e_seds < 0.5 * e_lin, "SEDS {e_seds} vs linear {e_lin}");
+    for d in &shape.demos {
+        let mut x = d.pos[0].map(|c| c / scale).to_vec();
+        for _ in 0..20_000 {
+            x = rk4(&seds, &x, 0.01);
+        }
+        assert!(x[0].hypot(x[1]) < 1e-2, "rollout ended at {x:?}");
+    }
+}
