@@ -12,7 +12,8 @@ fn main() -> eframe::Result {
         options,
         Box::new(|cc| {
             gpmds::app::GpmdsApp::setup_context(&cc.egui_ctx);
-            Ok(Box::new(gpmds::app::GpmdsApp::new()))
+            let bench = std::env::var("GPMDS_BENCH").is_ok_and(|v| v == "draw");
+            Ok(Box::new(gpmds::app::GpmdsApp::new().with_bench(bench)))
         }),
     )
 }

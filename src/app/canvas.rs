@@ -164,12 +164,19 @@ pub struct CanvasInteraction {
 
 impl CanvasInteraction {
     /// Allocates `rect` for the canvas, applies pan/zoom gestures to `view`, and reports stroke
-    /// samples. Left drag draws; middle drag or two fingers pan; wheel or pinch zoom about the pointer.
+    /// samples. Left drag draws (only when `draw` is true); middle drag or two fingers pan; wheel or
+    /// pinch zoom about the pointer.
     ///
     /// Sample times: egui stamps a frame, not each event, so the `n` pointer moves that arrive in one
     /// frame get times spread evenly over `(t_last, t_frame]`; the first sample is the press origin at
     /// the press time. Moves shorter than one point are dropped. Cost O(events this frame).
-    pub fn handle(&mut self, ui: &mut Ui, rect: Rect, view: &mut View) -> (Response, CanvasInput) {
+    pub fn handle(
+        &mut self,
+        ui: &mut Ui,
+        rect: Rect,
+        view: &mut View,
+        draw: bool,
+    ) -> (Response, CanvasInput) {
         let response = ui.allocate_rect(rect, Sense::click_and_drag());
         let mut out = CanvasInput::default();
         let (time, scroll, zoom, touch, moves, press) = ui.input(|i| {
@@ -205,7 +212,7 @@ impl CanvasInteraction {
         // Strokes (recorded after the view update so samples use this frame's mapping).
         let from_screen = view.to_screen(rect).inverse();
         let world = |p: Pos2| to_world(from_screen.transform_pos(p));
-        let drawing = touch.is_none();
+        let drawing = touch.is_none() && (draw || self.last.is_some());
         if response.drag_started_by(PointerButton::Primary) && drawing {
             out.stroke_began = true;
             let (origin, t0) =

@@ -1,36 +1,28 @@
-//! A perceptually uniform colour map (viridis, sampled at 9 stops, linearly interpolated in sRGB).
+//! Colour maps: copper (the seed's influence map) and a
+//! blue-red diverging map for signed fields; the overlay variants carry alpha so the dark canvas
+//! shows through where the value is zero.
 
 use egui::Color32;
 
-/// Viridis at t = 0, 1/8, ..., 1 (sRGB bytes).
-const VIRIDIS: [[u8; 3]; 9] = [
-    [68, 1, 84],
-    [71, 44, 122],
-    [59, 81, 139],
-    [44, 113, 142],
-    [33, 144, 141],
-    [39, 173, 129],
-    [92, 200, 99],
-    [170, 220, 50],
-    [253, 231, 37],
-];
-
-/// Viridis colour at `t` (clamped to [0, 1]; NaN maps to 0). O(1).
-pub fn viridis(t: f32) -> Color32 {
+/// Matplotlib's copper at `t` (clamped): `(min(1, 1.25 t), 0.7812 t, 0.4975 t)`. O(1).
+pub fn copper(t: f32) -> Color32 {
     let t = if t.is_nan() { 0.0 } else { t.clamp(0.0, 1.0) };
-    let x = t * (VIRIDIS.len() - 1) as f32;
-    let i = (x.floor() as usize).min(VIRIDIS.len() - 2);
-    let f = x - i as f32;
-    let (a, b) = (VIRIDIS[i], VIRIDIS[i + 1]);
-    let mix = |k: usize| (f32::from(a[k]) + f * (f32::from(b[k]) - f32::from(a[k]))).round() as u8;
-    Color32::from_rgb(mix(0), mix(1), mix(2))
+    let c = |v: f32| (v.clamp(0.0, 1.0) * 255.0).round() as u8;
+    Color32::from_rgb(c(1.25 * t), c(0.7812 * t), c(0.4975 * t))
 }
 
-/// The flow-speed colour: viridis without its darkest fifth (which vanishes on the dark canvas),
-/// `flow(t) = viridis(0.2 + 0.8 clamp(t, 0, 1))`. O(1).
-pub fn flow(t: f32) -> Color32 {
+/// Copper with opacity rising with `t` (`alpha = 0.85 sqrt(t)`), premultiplied, for the overlay. O(1).
+pub fn copper_overlay(t: f32) -> Color32 {
     let t = if t.is_nan() { 0.0 } else { t.clamp(0.0, 1.0) };
-    viridis(0.2 + 0.8 * t)
+    let c = copper(0.25 + 0.75 * t);
+    Color32::from_rgba_unmultiplied(c.r(), c.g(), c.b(), (0.85 * t.sqrt() * 255.0) as u8)
+}
+
+/// Signed value `s` in [-1, 1] (clamped): blue for negative, red for positive, transparent at 0. O(1).
+pub fn diverging_overlay(s: f32) -> Color32 {
+    let s = if s.is_nan() { 0.0 } else { s.clamp(-1.0, 1.0) };
+    let (r, g, b) = if s >= 0.0 { (235, 90, 70) } else { (70, 140, 240) };
+    Color32::from_rgba_unmultiplied(r, g, b, (0.8 * s.abs().sqrt() * 255.0) as u8)
 }
 
 #[cfg(test)]
@@ -39,12 +31,8 @@ mod tests {
 
     #[test]
     fn endpoints_and_clamping() {
-        assert_eq!(viridis(0.0), Color32::from_rgb(68, 1, 84));
-        assert_eq!(viridis(1.0), Color32::from_rgb(253, 231, 37));
-        assert_eq!(viridis(7.0), viridis(1.0));
-        assert_eq!(viridis(f32::NAN), viridis(0.0));
-        assert_eq!(viridis(0.5), Color32::from_rgb(33, 144, 141));
-        assert_eq!(flow(-1.0), viridis(0.2));
-        assert_eq!(flow(2.0), viridis(1.0));
+        assert_eq!(copper(1.0), Color32::from_rgb(255, 199, 127));
+        assert_eq!(copper_overlay(0.0).a(), 0);
+        assert!(diverging_overlay(-1.0).b() > diverging_overlay(-1.0).r());
     }
 }

@@ -1,9 +1,13 @@
 //! The side panel: one small function per section, each returning what it changed so the app knows
-//! what to recompute.
+//! what to recompute. Sliders only produce plain settings; the app hands them to the core, whose
+//! `check()` decides (an invalid combination shows a message and changes nothing).
 
 use crate::dynamics::{BaseDynamics, LinearDynamics, Preset, PresetDynamics};
+use crate::gp::GpParams;
+use crate::model::{Budget, ModelSettings, PruneRule};
 use egui::{Color32, RichText, Ui};
 
+use super::heatmap::HeatLayer;
 use super::status::StatusReport;
 
 /// Which family of original dynamics is selected.
@@ -68,12 +72,129 @@ pub struct DisplaySettings {
     pub arrows: bool,
     /// Draw the grid, axes and tick labels.
     pub axes: bool,
+    /// Animated particles.
+    pub particles: bool,
+    /// Particle density in [0, 1] (fraction of the maximum count).
+    pub particle_density: f32,
+    /// Overlay the original dynamics' streamlines faintly.
+    pub original_overlay: bool,
+    /// Colour layer under the streamlines.
+    pub heat: HeatLayer,
+    /// Draw the training points.
+    pub points: bool,
 }
 
 impl Default for DisplaySettings {
     fn default() -> Self {
-        Self { spacing_px: 26.0, line_width: 1.4, arrows: true, axes: true }
+        Self {
+            spacing_px: 24.0,
+            line_width: 1.3,
+            arrows: true,
+            axes: true,
+            particles: true,
+            particle_density: 0.2,
+            original_overlay: false,
+            heat: HeatLayer::Influence,
+            points: true,
+        }
     }
+}
+
+/// Slider values for the model (unchecked; the core validates them).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ModelSliders {
+    /// GP length scale l.
+    pub length_scale: f64,
+    /// GP signal std sigma_f.
+    pub signal_std: f64,
+    /// GP noise std sigma_n.
+    pub noise_std: f64,
+    /// J1 test on.
+    pub j1_on: bool,
+    /// J1 threshold.
+    pub j1: f64,
+    /// J2 test on.
+    pub j2_on: bool,
+    /// J2 threshold in degrees.
+    pub j2_deg: f64,
+    /// Learn directions only (kappa = 0).
+    pub direction_only: bool,
+    /// Cap the training set.
+    pub budget_on: bool,
+    /// Largest M.
+    pub max_points: usize,
+    /// Pruning rule.
+    pub prune: PruneRule,
+    /// Speed floor.
+    pub speed_floor: f64,
+    /// Inner blend radius (M = I inside).
+    pub blend_inner: f64,
+    /// Outer blend radius (full modulation outside).
+    pub blend_outer: f64,
+}
+
+impl Default for ModelSliders {
+    fn default() -> Self {
+        Self::from_settings(&app_model_settings())
+    }
+}
+
+/// The app's starting model settings: the core defaults with a length scale suited to a view of a few
+/// world units.
+pub fn app_model_settings() -> ModelSettings {
+    let mut s = ModelSettings::default();
+    s.gp.length_scale = 0.15;
+    s
+}
+
+impl ModelSliders {
+    /// The sliders showing `s`.
+    pub fn from_settings(s: &ModelSettings) -> Self {
+        Self {
+            length_scale: s.gp.length_scale,
+            signal_std: s.gp.signal_std,
+            noise_std: s.gp.noise_std,
+            j1_on: s.selection.j1_max.is_some(),
+            j1: s.selection.j1_max.unwrap_or(0.3),
+            j2_on: s.selection.j2_max.is_some(),
+            j2_deg: s.selection.j2_max.map_or(10.0, f64::to_degrees),
+            direction_only: s.selection.direction_only,
+            budget_on: s.budget.is_some(),
+            max_points: s.budget.map_or(1000, |b| b.max_points),
+            prune: s.budget.map_or(PruneRule::OldestNearby, |b| b.rule),
+            speed_floor: s.guards.speed_floor,
+            blend_inner: s.guards.blend_inner,
+            blend_outer: s.guards.blend_outer,
+        }
+    }
+
+    /// Settings from the sliders over `current` (fields without a slider are kept). Unchecked.
+    pub fn settings(&self, current: &ModelSettings) -> ModelSettings {
+        let mut s = *current;
+        s.gp = GpParams {
+            length_scale: self.length_scale,
+            signal_std: self.signal_std,
+            noise_std: self.noise_std,
+        };
+        s.selection.j1_max = self.j1_on.then_some(self.j1);
+        s.selection.j2_max = self.j2_on.then_some(self.j2_deg.to_radians());
+        s.selection.direction_only = self.direction_only;
+        s.budget = self.budget_on.then_some(Budget { max_points: self.max_points, rule: self.prune });
+        s.guards.speed_floor = self.speed_floor;
+        s.guards.blend_inner = self.blend_inner;
+        s.guards.blend_outer = self.blend_outer;
+        s
+    }
+}
+
+/// What the canvas does with a left click/drag.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Mode {
+    /// Left-drag demonstrates; click selects a point.
+    #[default]
+    Draw,
+    /// Left click launches a trajectory.
+    Launch,
 }
 
 /// Everything the panel can change.
@@ -81,26 +202,71 @@ impl Default for DisplaySettings {
 pub struct Controls {
     /// Original dynamics.
     pub base: BaseSettings,
+    /// Model settings.
+    pub model: ModelSliders,
     /// Drawing options.
     pub display: DisplaySettings,
+    /// Canvas mode.
+    pub mode: Mode,
+    /// Show the help overlay.
+    pub help: bool,
 }
 
 /// What the user changed this frame.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Changes {
-    /// The original dynamics settings changed (rebuild the field).
+    /// The original dynamics settings changed.
     pub base: bool,
-    /// Drawing options changed (rebuild render data; the model is untouched).
+    /// Model sliders changed (apply to future samples).
+    pub model: bool,
+    /// "Re-judge all" was pressed (replay the history under the current settings).
+    pub reselect: bool,
+    /// Drawing options changed.
     pub display: bool,
     /// "Fit view" was pressed.
     pub fit_view: bool,
-    /// "Undo stroke" was pressed.
+    /// "Undo" was pressed.
     pub undo: bool,
-    /// "Clear" was pressed.
+    /// "Redo" was pressed.
+    pub redo: bool,
+    /// "Clear all" was pressed.
     pub clear: bool,
+    /// "Clear trajectories" was pressed.
+    pub clear_trajectories: bool,
+    /// "Fit hyperparameters" was pressed.
+    pub fit_hyperparameters: bool,
+    /// An example was chosen (index into the examples list).
+    pub example: Option<usize>,
 }
 
-/// The original-dynamics section: family, rate and swirl.
+/// Progress of a running hyperparameter fit, for display.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FitProgress {
+    /// Iterations done.
+    pub iterations: u64,
+    /// Iteration cap.
+    pub max_iters: u64,
+    /// Log likelihood at the start and now.
+    pub log_likelihood: (f64, f64),
+    /// Finished.
+    pub done: bool,
+}
+
+/// What the panel shows but does not own.
+#[derive(Debug, Clone, Copy)]
+pub struct PanelInfo<'a> {
+    /// The last published status.
+    pub status: &'a StatusReport,
+    /// Undo / redo depths.
+    pub history: (usize, usize),
+    /// Names of the examples.
+    pub examples: &'a [&'static str],
+    /// The hyperparameter fit, if one ran.
+    pub fit: Option<FitProgress>,
+}
+
+/// The original-dynamics section: family, rate and swirl (eigenvalues `-rate (1 +- i tan swirl)`, so
+/// every choice the sliders allow is stable).
 pub fn base_section(ui: &mut Ui, base: &mut BaseSettings) -> bool {
     let before = *base;
     egui::ComboBox::from_label("family").selected_text(base.kind.label()).show_ui(ui, |ui| {
@@ -111,33 +277,127 @@ pub fn base_section(ui: &mut Ui, base: &mut BaseSettings) -> bool {
     if base.kind == BaseKind::Linear {
         ui.add(egui::Slider::new(&mut base.rate, 0.1..=5.0).logarithmic(true).text("rate (1/s)"));
         ui.add(egui::Slider::new(&mut base.swirl_deg, -80.0..=80.0).text("swirl (deg)"));
+        let t = base.swirl_deg.to_radians().tan();
+        ui.label(RichText::new(format!("eigenvalues {:.2} ± {:.2}i", -base.rate, base.rate * t)).weak());
     }
     *base != before
+}
+
+/// GP hyperparameters on log sliders and the fit button; returns `(changed, fit_pressed)`.
+pub fn gp_section(ui: &mut Ui, m: &mut ModelSliders, fit: Option<FitProgress>) -> (bool, bool) {
+    let before = *m;
+    ui.add(egui::Slider::new(&mut m.length_scale, 0.02..=2.0).logarithmic(true).text("length scale l"));
+    ui.add(egui::Slider::new(&mut m.signal_std, 0.05..=5.0).logarithmic(true).text("sigma_f"));
+    ui.add(egui::Slider::new(&mut m.noise_std, 1e-3..=1.0).logarithmic(true).text("sigma_n"));
+    let running = fit.is_some_and(|f| !f.done);
+    let pressed = ui.add_enabled(!running, egui::Button::new("Fit hyperparameters")).clicked();
+    if let Some(f) = fit {
+        let frac = f.iterations as f32 / f.max_iters.max(1) as f32;
+        let text = if f.done {
+            format!("done: log L {:.1} -> {:.1}", f.log_likelihood.0, f.log_likelihood.1)
+        } else {
+            format!("iteration {} / {}  (log L {:.1})", f.iterations, f.max_iters, f.log_likelihood.1)
+        };
+        ui.add(egui::ProgressBar::new(if f.done { 1.0 } else { frac }).text(text));
+    }
+    (*m != before, pressed)
+}
+
+/// Selection thresholds, direction-only, budget and guards; returns `(changed, rejudge_pressed)`.
+pub fn learning_section(ui: &mut Ui, m: &mut ModelSliders) -> (bool, bool) {
+    let before = *m;
+    ui.horizontal(|ui| {
+        ui.checkbox(&mut m.j1_on, "");
+        ui.add_enabled(m.j1_on, egui::Slider::new(&mut m.j1, 0.0..=2.0).text("J1 max (speed)"));
+    });
+    ui.horizontal(|ui| {
+        ui.checkbox(&mut m.j2_on, "");
+        ui.add_enabled(m.j2_on, egui::Slider::new(&mut m.j2_deg, 0.0..=90.0).text("J2 max (deg)"));
+    });
+    ui.checkbox(&mut m.direction_only, "direction only (ignore speed)");
+    ui.horizontal(|ui| {
+        ui.checkbox(&mut m.budget_on, "budget");
+        ui.add_enabled(
+            m.budget_on,
+            egui::Slider::new(&mut m.max_points, 10..=5000).logarithmic(true).text("max M"),
+        );
+    });
+    ui.add_enabled_ui(m.budget_on, |ui| {
+        egui::ComboBox::from_label("prune")
+            .selected_text(match m.prune {
+                PruneRule::OldestNearby => "oldest nearby",
+                PruneRule::Oldest => "oldest",
+            })
+            .show_ui(ui, |ui| {
+                ui.selectable_value(&mut m.prune, PruneRule::OldestNearby, "oldest nearby");
+                ui.selectable_value(&mut m.prune, PruneRule::Oldest, "oldest");
+            });
+    });
+    ui.label(RichText::new("Stability guards").strong());
+    ui.add(egui::Slider::new(&mut m.speed_floor, 0.01..=0.5).text("speed floor"));
+    ui.add(egui::Slider::new(&mut m.blend_inner, 0.0..=1.0).text("blend inner"));
+    ui.add(egui::Slider::new(&mut m.blend_outer, 0.01..=1.5).text("blend outer"));
+    let rejudge =
+        ui.button("Re-judge all samples").on_hover_text("Replay every stroke under these settings").clicked();
+    (*m != before, rejudge)
 }
 
 /// The display section.
 pub fn display_section(ui: &mut Ui, display: &mut DisplaySettings) -> bool {
     let before = *display;
-    ui.label("Streamlines");
-    ui.add(egui::Slider::new(&mut display.spacing_px, 12.0..=60.0).text("spacing (px)"));
-    ui.add(egui::Slider::new(&mut display.line_width, 0.5..=3.0).text("width (px)"));
-    ui.checkbox(&mut display.arrows, "arrows");
-    ui.checkbox(&mut display.axes, "grid and axes");
+    egui::ComboBox::from_label("colour layer").selected_text(display.heat.label()).show_ui(ui, |ui| {
+        for layer in HeatLayer::ALL {
+            ui.selectable_value(&mut display.heat, layer, layer.label());
+        }
+    });
+    ui.add(egui::Slider::new(&mut display.spacing_px, 12.0..=60.0).text("line spacing (px)"));
+    ui.add(egui::Slider::new(&mut display.line_width, 0.5..=3.0).text("line width (px)"));
+    ui.horizontal_wrapped(|ui| {
+        ui.checkbox(&mut display.arrows, "arrows");
+        ui.checkbox(&mut display.axes, "axes");
+        ui.checkbox(&mut display.points, "points");
+    });
+    ui.checkbox(&mut display.original_overlay, "original flow overlay");
+    ui.horizontal(|ui| {
+        ui.checkbox(&mut display.particles, "particles");
+        ui.add_enabled(
+            display.particles,
+            egui::Slider::new(&mut display.particle_density, 0.02..=1.0).text("density"),
+        );
+    });
     *display != before
 }
 
-/// Stroke and view actions; returns `(fit_view, undo, clear)`.
-pub fn actions_section(ui: &mut Ui, strokes: usize) -> (bool, bool, bool) {
-    let mut out = (false, false, false);
-    ui.horizontal_wrapped(|ui| {
-        out.0 = ui.button("Fit view").clicked();
-        out.1 = ui.add_enabled(strokes > 0, egui::Button::new("Undo stroke")).clicked();
-        out.2 = ui.add_enabled(strokes > 0, egui::Button::new("Clear")).clicked();
+/// Mode and history actions.
+pub fn actions_section(ui: &mut Ui, controls: &mut Controls, history: (usize, usize), changes: &mut Changes) {
+    ui.horizontal(|ui| {
+        ui.selectable_value(&mut controls.mode, Mode::Draw, "✏ Draw");
+        ui.selectable_value(&mut controls.mode, Mode::Launch, "🚀 Launch");
     });
-    ui.label(
-        RichText::new("left-drag: demonstrate\nmiddle-drag or two fingers: pan\nwheel or pinch: zoom").weak(),
-    );
-    out
+    ui.horizontal_wrapped(|ui| {
+        changes.undo = ui.add_enabled(history.0 > 0, egui::Button::new("Undo")).clicked();
+        changes.redo = ui.add_enabled(history.1 > 0, egui::Button::new("Redo")).clicked();
+        changes.clear = ui.button("Clear all").clicked();
+        changes.clear_trajectories = ui.button("Clear trajectories").clicked();
+        changes.fit_view = ui.button("Fit view").clicked();
+        if ui.selectable_label(controls.help, "? Help").clicked() {
+            controls.help = !controls.help;
+        }
+    });
+}
+
+/// The examples menu; returns the chosen index.
+pub fn examples_section(ui: &mut Ui, names: &[&'static str]) -> Option<usize> {
+    let mut chosen = None;
+    ui.menu_button("Examples ▾", |ui| {
+        for (i, name) in names.iter().enumerate() {
+            if ui.button(*name).clicked() {
+                chosen = Some(i);
+                ui.close();
+            }
+        }
+    });
+    chosen
 }
 
 /// Read-only counters and timings.
@@ -145,13 +405,16 @@ pub fn status_section(ui: &mut Ui, status: &StatusReport) {
     let ms = |v: Option<f32>| v.map_or_else(|| "–".to_owned(), |v| format!("{v:.2} ms"));
     egui::Grid::new("status_grid").num_columns(2).striped(true).show(ui, |ui| {
         for (k, v) in [
-            ("strokes", status.strokes.to_string()),
-            ("samples collected", status.collected.to_string()),
+            ("collected", status.collected.to_string()),
             ("selected / rejected", format!("{} / {}", status.selected, status.rejected)),
-            ("streamlines", status.streamlines.to_string()),
-            ("revision", status.revision.to_string()),
+            ("GP size M", status.m.to_string()),
+            ("last GP update", ms(status.gp_update_ms)),
+            ("last field rebuild", ms(status.render_ms)),
             ("frame CPU p50", ms(status.frame_cpu_ms_p50)),
             ("frame CPU p95", ms(status.frame_cpu_ms_p95)),
+            ("strokes", status.strokes.to_string()),
+            ("trajectories", status.trajectories.to_string()),
+            ("streamlines", status.streamlines.to_string()),
         ] {
             ui.label(k);
             ui.monospace(v);
@@ -164,10 +427,16 @@ pub fn status_section(ui: &mut Ui, status: &StatusReport) {
 }
 
 /// The whole panel. Cost: a few dozen widgets.
-pub fn panel(ui: &mut Ui, controls: &mut Controls, status: &StatusReport) -> Changes {
+pub fn panel(ui: &mut Ui, controls: &mut Controls, info: PanelInfo<'_>) -> Changes {
     let mut changes = Changes::default();
-    ui.heading("GP-MDS");
-    ui.label(RichText::new("Reshape a stable flow by demonstration").weak());
+    ui.horizontal(|ui| {
+        ui.heading("GP-MDS");
+        ui.add_space(8.0);
+        changes.example = examples_section(ui, info.examples);
+    });
+    ui.label(RichText::new("Draw corrections; the flow bends under the pen").weak());
+    ui.separator();
+    actions_section(ui, controls, info.history, &mut changes);
     ui.separator();
     egui::CollapsingHeader::new("Original dynamics").default_open(true).show(ui, |ui| {
         changes.base = base_section(ui, &mut controls.base);
@@ -175,10 +444,19 @@ pub fn panel(ui: &mut Ui, controls: &mut Controls, status: &StatusReport) -> Cha
     egui::CollapsingHeader::new("Display").default_open(true).show(ui, |ui| {
         changes.display = display_section(ui, &mut controls.display);
     });
-    egui::CollapsingHeader::new("Demonstrations").default_open(true).show(ui, |ui| {
-        (changes.fit_view, changes.undo, changes.clear) = actions_section(ui, status.strokes);
+    egui::CollapsingHeader::new("GP hyperparameters").default_open(false).show(ui, |ui| {
+        let (changed, fit) = gp_section(ui, &mut controls.model, info.fit);
+        changes.model |= changed;
+        changes.fit_hyperparameters = fit;
     });
-    egui::CollapsingHeader::new("Status").default_open(true).show(ui, |ui| status_section(ui, status));
+    egui::CollapsingHeader::new("Selection, budget, guards").default_open(false).show(ui, |ui| {
+        let (changed, rejudge) = learning_section(ui, &mut controls.model);
+        changes.model |= changed;
+        changes.reselect = rejudge;
+    });
+    egui::CollapsingHeader::new("Statistics")
+        .default_open(true)
+        .show(ui, |ui| status_section(ui, info.status));
     changes
 }
 

@@ -1,31 +1,50 @@
-//! The interactive app (egui/eframe): a side panel of controls and a central canvas showing the flow,
-//! the attractor and the demonstrations.
+//! The interactive app (egui/eframe): a side panel of controls and a central canvas showing the
+//! reshaped flow of a [`Session`], the GP's influence, the demonstrations and launched trajectories.
 //!
-//! Data flows one way per frame: input -> (strokes, settings) -> render data (cached on the revision)
-//! -> painter. This is the only module tree, besides `src/main.rs`, that names egui.
+//! Data flows one way per frame: input -> session (samples offered to the GP at once) -> render data
+//! (cached on the model revision and the view, see [`render`]) -> painter. This is the only module
+//! tree, besides `src/main.rs`, that names egui.
 
 mod axes;
+pub mod bench;
 pub mod canvas;
+mod clock;
 mod colormap;
 pub mod controls;
 mod convert;
+pub mod examples;
+mod heatmap;
+mod help;
 mod legend;
-mod render;
+mod particles;
+pub mod render;
 pub mod status;
+mod training;
+mod trajectories;
 #[cfg(target_arch = "wasm32")]
 pub mod web;
 
 use std::cell::RefCell;
 use std::rc::Rc;
 
-use crate::dynamics::{BaseDynamics, Dynamics as _};
+use crate::demonstration::DemoParams;
+use crate::dynamics::{BaseDynamics, Dynamics as _, LinearDynamics};
+use crate::gp::{FitParams, HyperparameterFit};
+use crate::model::GpMds;
+use crate::session::Session;
 use egui::emath::RectTransform;
-use egui::{Align2, Color32, FontId, Pos2, Shape, Stroke, Ui};
+use egui::{Align2, Color32, FontId, Key, Modifiers, Pos2, Shape, Stroke, Ui};
 
+use bench::{Bench, BenchStep};
 use canvas::{CanvasInteraction, Sample, View, WorldRect, screen_of};
-use controls::{Changes, Controls};
-use render::{RenderCache, RenderKey};
+use controls::{Changes, Controls, FitProgress, Mode, ModelSliders, PanelInfo, app_model_settings};
+use heatmap::HeatTexture;
+use particles::{MAX_PARTICLES, Particles};
+use render::{FieldKey, GridField, LineStyle, RenderCache};
 use status::{FrameTimes, StatusReport};
+use trajectories::{MAX_TRAJECTORIES, Trajectory};
+
+pub use heatmap::HeatLayer;
 
 /// Where the app publishes its [`StatusReport`] after every frame (read by the web entry's JS hook).
 pub type StatusSink = Rc<RefCell<StatusReport>>;
@@ -40,27 +59,62 @@ pub struct CapturedStroke {
 /// Canvas colours (dark theme).
 mod palette {
     use egui::Color32;
-    pub const BACKGROUND: Color32 = Color32::from_rgb(18, 20, 26);
-    pub const GRID: Color32 = Color32::from_rgb(34, 38, 48);
+    pub const BACKGROUND: Color32 = Color32::from_rgb(16, 18, 24);
+    pub const GRID: Color32 = Color32::from_rgb(32, 36, 46);
     pub const AXIS: Color32 = Color32::from_rgb(80, 88, 104);
-    pub const TEXT: Color32 = Color32::from_rgb(170, 176, 190);
-    pub const STROKE: Color32 = Color32::from_rgb(255, 140, 66);
+    pub const TEXT: Color32 = Color32::from_rgb(190, 196, 208);
+    pub const RAW: Color32 = Color32::from_rgb(80, 220, 120);
+    pub const SELECTED: Color32 = Color32::from_rgb(255, 70, 220);
+    pub const REJECTED: Color32 = Color32::from_rgb(150, 150, 160);
+    pub const LINE: Color32 = Color32::from_rgba_premultiplied(190, 200, 215, 200);
+    pub const ORIGINAL: Color32 = Color32::from_rgba_premultiplied(50, 95, 150, 150);
     pub const ATTRACTOR: Color32 = Color32::from_rgb(255, 82, 110);
-    pub const LEGEND_BG: Color32 = Color32::from_rgba_premultiplied(14, 16, 21, 225);
+    pub const LEGEND_BG: Color32 = Color32::from_rgba_premultiplied(12, 14, 19, 230);
+}
+
+/// An app-side mirror of one session history entry (what the canvas needs to undo along with it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum AppOp {
+    /// A stroke (its raw samples are the last of `strokes`).
+    Stroke,
+    /// A point deletion.
+    Delete,
+    /// A clear: strokes and points before these counts are hidden.
+    Clear { strokes: usize, points: usize },
+}
+
+/// A hyperparameter fit running a few iterations per frame.
+struct RunningFit {
+    fit: HyperparameterFit,
+    max_iters: u64,
 }
 
 /// The gpmds app state.
 pub struct GpmdsApp {
     controls: Controls,
-    /// `None` only if the settings never built (the canvas then shows no flow).
-    base: Option<BaseDynamics>,
-    revision: u64,
+    applied_base: controls::BaseSettings,
+    session: Session,
+    epoch: u64,
+    ops: Vec<AppOp>,
+    redo_ops: Vec<AppOp>,
+    strokes: Vec<CapturedStroke>,
+    redo_strokes: Vec<CapturedStroke>,
     view: View,
     needs_fit: bool,
     interaction: CanvasInteraction,
-    strokes: Vec<CapturedStroke>,
     current: Option<CapturedStroke>,
     cache: RenderCache,
+    heat: HeatTexture,
+    particles: Particles,
+    trajectories: Vec<Trajectory>,
+    launched: usize,
+    picked: Option<usize>,
+    fit: Option<RunningFit>,
+    fit_progress: Option<FitProgress>,
+    bench: Option<Bench>,
+    accepted_at: Option<(usize, f64)>,
+    gp_ms: f64,
+    gp_update_ms: Option<f32>,
     times: FrameTimes,
     frames: u64,
     last_error: Option<String>,
@@ -75,27 +129,48 @@ impl Default for GpmdsApp {
     }
 }
 
+/// The starting session: the default linear system and the app's model settings. These constants
+/// are valid (unit-tested), so failing here is a programming error, not a user-reachable path.
+#[allow(clippy::expect_used)]
+fn default_session(base: &controls::BaseSettings) -> Session {
+    let base = base.build().unwrap_or_else(|_| {
+        BaseDynamics::Linear(LinearDynamics::planar(1.0, 0.0, [0.0, 0.0]).expect("constant stable system"))
+    });
+    Session::new(base, app_model_settings(), DemoParams::default()).expect("constant valid settings")
+}
+
 impl GpmdsApp {
     /// The app with default settings (linear focus around the origin, no strokes).
     pub fn new() -> Self {
         let controls = Controls::default();
-        let (base, last_error) = match controls.base.build() {
-            Ok(b) => (Some(b), None),
-            Err(e) => (None, Some(e.to_string())),
-        };
         Self {
+            applied_base: controls.base,
+            session: default_session(&controls.base),
             controls,
-            base,
-            revision: 1,
+            epoch: 1,
+            ops: Vec::new(),
+            redo_ops: Vec::new(),
+            strokes: Vec::new(),
+            redo_strokes: Vec::new(),
             view: View::default(),
             needs_fit: true,
             interaction: CanvasInteraction::default(),
-            strokes: Vec::new(),
             current: None,
             cache: RenderCache::default(),
+            heat: HeatTexture::default(),
+            particles: Particles::default(),
+            trajectories: Vec::new(),
+            launched: 0,
+            picked: None,
+            fit: None,
+            fit_progress: None,
+            bench: None,
+            accepted_at: None,
+            gp_ms: 0.0,
+            gp_update_ms: None,
             times: FrameTimes::default(),
             frames: 0,
-            last_error,
+            last_error: None,
             to_screen: None,
             status: StatusReport::default(),
             sink: None,
@@ -108,14 +183,21 @@ impl GpmdsApp {
         self
     }
 
+    /// Runs the scripted drawing benchmark (see [`bench`]) from the next frame on.
+    pub fn with_bench(mut self, on: bool) -> Self {
+        self.bench = on.then(Bench::default);
+        self
+    }
+
     /// Style shared by the native and web entries: dark theme.
     pub fn setup_context(ctx: &egui::Context) {
         ctx.set_theme(egui::Theme::Dark);
     }
 
-    /// Finished strokes, oldest first.
+    /// Raw strokes currently shown (after the last clear), oldest first.
     pub fn strokes(&self) -> &[CapturedStroke] {
-        &self.strokes
+        let from = self.clear_mark().0.min(self.strokes.len());
+        &self.strokes[from..]
     }
 
     /// The stroke being drawn, if any.
@@ -123,9 +205,29 @@ impl GpmdsApp {
         self.current.as_ref()
     }
 
+    /// The session (model, points, history).
+    pub fn session(&self) -> &Session {
+        &self.session
+    }
+
+    /// The reshaped model.
+    pub fn model(&self) -> &GpMds {
+        self.session.model()
+    }
+
+    /// Launched trajectories.
+    pub fn trajectories(&self) -> &[Trajectory] {
+        &self.trajectories
+    }
+
     /// The status as of the last frame.
     pub fn status(&self) -> &StatusReport {
         &self.status
+    }
+
+    /// The controls (for tests: the current mode and settings).
+    pub fn controls_mut(&mut self) -> &mut Controls {
+        &mut self.controls
     }
 
     /// The world point under screen position `p` as of the last frame (`None` before the first).
@@ -138,51 +240,352 @@ impl GpmdsApp {
         self.to_screen.map(|t| screen_of(&t, w))
     }
 
+    /// Loads example `index` of [`examples::all`] (replaces the session). Unknown index: no change.
+    pub fn load_example(&mut self, index: usize) {
+        let Some(ex) = examples::all().into_iter().nth(index) else { return };
+        let base = match ex.base.build() {
+            Ok(b) => b,
+            Err(e) => return self.last_error = Some(e.to_string()),
+        };
+        let settings = self.controls.model.settings(self.session.model().settings());
+        let mut session = match Session::new(base, settings, *self.session.demo_params()) {
+            Ok(s) => s,
+            Err(e) => return self.last_error = Some(e.to_string()),
+        };
+        let mut strokes = Vec::new();
+        for path in &ex.strokes {
+            if session.begin_stroke().is_err() {
+                continue;
+            }
+            let samples: Vec<Sample> = path.iter().map(|&(t, x)| Sample { t, x }).collect();
+            for s in &samples {
+                if let Err(e) = session.push_sample(s.t, &s.x) {
+                    self.last_error = Some(e.to_string());
+                }
+            }
+            let before = session.history_depth().0;
+            session.end_stroke();
+            if session.history_depth().0 > before {
+                strokes.push(CapturedStroke { samples });
+            }
+        }
+        self.ops = vec![AppOp::Stroke; strokes.len()];
+        self.strokes = strokes;
+        self.redo_ops.clear();
+        self.redo_strokes.clear();
+        self.session = session;
+        self.controls.base = ex.base;
+        self.applied_base = ex.base;
+        self.trajectories.clear();
+        self.picked = None;
+        self.needs_fit = true;
+        self.epoch += 1;
+        self.last_error = None;
+    }
+
     /// One frame of UI into `ui`. `cpu_usage` is the previous frame's CPU time in seconds (eframe's
     /// `frame.info().cpu_usage`), `None` when unknown.
     pub fn show(&mut self, ui: &mut Ui, cpu_usage: Option<f32>) {
-        if let Some(s) = cpu_usage {
-            self.times.push(s * 1000.0);
+        let cpu_ms = cpu_usage.map(|s| s * 1000.0);
+        if let Some(ms) = cpu_ms {
+            self.times.push(ms);
         }
+        self.gp_ms = 0.0;
+        self.accepted_at = None;
+        self.run_bench(cpu_ms);
         let status = self.status.clone();
+        let info = PanelInfo {
+            status: &status,
+            history: self.session.history_depth(),
+            examples: &examples::NAMES,
+            fit: self.fit_progress,
+        };
         let changes = egui::Panel::left("controls")
             .resizable(false)
-            .exact_size(270.0)
+            .exact_size(290.0)
             .show(ui, |ui| {
                 egui::ScrollArea::vertical()
-                    .show(ui, |ui| controls::panel(ui, &mut self.controls, &status))
+                    .show(ui, |ui| controls::panel(ui, &mut self.controls, info))
                     .inner
             })
             .inner;
         self.apply(changes);
+        self.step_fit();
+        self.keyboard(ui);
         egui::CentralPanel::default().frame(egui::Frame::NONE.fill(palette::BACKGROUND)).show(ui, |ui| {
             self.canvas(ui);
         });
+        if self.controls.help {
+            let mut open = true;
+            egui::Window::new("What am I looking at?")
+                .open(&mut open)
+                .default_width(420.0)
+                .anchor(Align2::CENTER_CENTER, egui::vec2(140.0, 0.0))
+                .collapsible(false)
+                .show(ui.ctx(), help::contents);
+            self.controls.help = open;
+        }
+        if self.gp_ms > 0.0 {
+            self.gp_update_ms = Some(self.gp_ms as f32);
+        }
         self.frames += 1;
         self.publish();
     }
 
+    fn run_bench(&mut self, cpu_ms: Option<f32>) {
+        let Some(bench) = self.bench.as_mut() else { return };
+        let step = bench.tick(cpu_ms, self.session.model().len());
+        match step {
+            BenchStep::Fill(strokes) => {
+                for pairs in strokes {
+                    let before = self.session.history_depth().0;
+                    if let Err(e) = self.session.add_pairs(pairs) {
+                        self.last_error = Some(e.to_string());
+                    }
+                    if self.session.history_depth().0 > before {
+                        self.push_op(AppOp::Stroke);
+                        self.strokes.push(CapturedStroke::default());
+                    }
+                }
+            }
+            BenchStep::Begin => self.begin_stroke(),
+            BenchStep::Sample(t, x) => {
+                if let Some(cur) = &mut self.current {
+                    cur.samples.push(Sample { t, x });
+                }
+                self.feed(Sample { t, x });
+            }
+            BenchStep::End => self.end_stroke(),
+            BenchStep::Idle => {}
+        }
+    }
+
+    fn push_op(&mut self, op: AppOp) {
+        self.ops.push(op);
+        self.redo_ops.clear();
+        self.redo_strokes.clear();
+    }
+
+    fn begin_stroke(&mut self) {
+        self.current = Some(CapturedStroke::default());
+        if let Err(e) = self.session.begin_stroke() {
+            self.last_error = Some(e.to_string());
+        }
+    }
+
+    fn end_stroke(&mut self) {
+        let before = self.session.history_depth().0;
+        let t0 = clock::now_ms();
+        let n0 = self.session.points().len();
+        self.session.end_stroke();
+        self.note_accepted(n0, t0);
+        let done = self.current.take();
+        if self.session.history_depth().0 > before {
+            self.push_op(AppOp::Stroke);
+            self.strokes.push(done.unwrap_or_default());
+        }
+    }
+
+    /// Offers one pen sample to the session (the GP learns at once).
+    fn feed(&mut self, s: Sample) {
+        let t0 = clock::now_ms();
+        let n0 = self.session.points().len();
+        if let Err(e) = self.session.push_sample(s.t, &s.x) {
+            self.last_error = Some(e.to_string());
+        }
+        self.note_accepted(n0, t0);
+    }
+
+    fn note_accepted(&mut self, n0: usize, t0: f64) {
+        let now = clock::now_ms();
+        self.gp_ms += now - t0;
+        let accepted =
+            self.session.points().get(n0..).map_or(0, |p| p.iter().filter(|p| p.decision.accepted).count());
+        if accepted > 0 {
+            let (count, first) = self.accepted_at.unwrap_or((0, now));
+            self.accepted_at = Some((count + accepted, first));
+        }
+    }
+
     fn apply(&mut self, changes: Changes) {
-        if changes.base {
-            match self.controls.base.build() {
-                Ok(base) => {
-                    self.base = Some(base);
+        if changes.base && self.controls.base != self.applied_base {
+            match self.controls.base.build().and_then(|b| self.session.set_base(b)) {
+                Ok(()) => {
+                    self.applied_base = self.controls.base;
+                    self.epoch += 1;
                     self.last_error = None;
                 }
-                Err(e) => self.last_error = Some(e.to_string()),
+                Err(e) => {
+                    self.last_error = Some(format!("original dynamics not changed: {e}"));
+                    self.controls.base = self.applied_base;
+                }
             }
         }
-        if changes.base || changes.display {
-            self.revision += 1;
+        if changes.model || changes.reselect {
+            self.apply_model(changes.reselect);
         }
-        if changes.undo && self.strokes.pop().is_some() {
-            self.revision += 1;
+        if changes.undo {
+            self.undo();
         }
-        if changes.clear && !self.strokes.is_empty() {
-            self.strokes.clear();
-            self.revision += 1;
+        if changes.redo {
+            self.redo();
+        }
+        if changes.clear {
+            self.clear();
+        }
+        if changes.clear_trajectories {
+            self.trajectories.clear();
+        }
+        if changes.fit_hyperparameters {
+            self.start_fit();
+        }
+        if let Some(i) = changes.example {
+            self.load_example(i);
         }
         self.needs_fit |= changes.fit_view;
+    }
+
+    fn apply_model(&mut self, reselect: bool) {
+        let settings = self.controls.model.settings(self.session.model().settings());
+        let result = self.session.set_settings(settings, reselect);
+        match result {
+            Ok(()) => {
+                self.epoch += 1;
+                self.last_error = None;
+            }
+            Err(e) => {
+                self.last_error = Some(format!("settings not applied: {e}"));
+                self.controls.model = ModelSliders::from_settings(self.session.model().settings());
+            }
+        }
+    }
+
+    /// Undoes the last stroke (or deletion / clear).
+    pub fn undo(&mut self) {
+        if self.current.is_some() {
+            self.end_stroke();
+        }
+        match self.session.undo() {
+            Ok(true) => {
+                if let Some(op) = self.ops.pop() {
+                    if op == AppOp::Stroke
+                        && let Some(s) = self.strokes.pop()
+                    {
+                        self.redo_strokes.push(s);
+                    }
+                    self.redo_ops.push(op);
+                }
+                self.picked = None;
+                self.epoch += 1;
+            }
+            Ok(false) => {}
+            Err(e) => self.last_error = Some(e.to_string()),
+        }
+    }
+
+    /// Redoes the last undone operation.
+    pub fn redo(&mut self) {
+        match self.session.redo() {
+            Ok(true) => {
+                if let Some(op) = self.redo_ops.pop() {
+                    if op == AppOp::Stroke
+                        && let Some(s) = self.redo_strokes.pop()
+                    {
+                        self.strokes.push(s);
+                    }
+                    self.ops.push(op);
+                }
+                self.epoch += 1;
+            }
+            Ok(false) => {}
+            Err(e) => self.last_error = Some(e.to_string()),
+        }
+    }
+
+    fn clear(&mut self) {
+        let mark = AppOp::Clear { strokes: self.strokes.len(), points: self.session.points().len() };
+        match self.session.clear() {
+            Ok(()) => {
+                self.push_op(mark);
+                self.picked = None;
+                self.epoch += 1;
+            }
+            Err(e) => self.last_error = Some(e.to_string()),
+        }
+    }
+
+    /// Strokes and points before the last clear are hidden: `(strokes, points)` counts.
+    fn clear_mark(&self) -> (usize, usize) {
+        self.ops
+            .iter()
+            .rev()
+            .find_map(|op| match op {
+                AppOp::Clear { strokes, points } => Some((*strokes, *points)),
+                _ => None,
+            })
+            .unwrap_or((0, 0))
+    }
+
+    fn delete_picked(&mut self) {
+        let Some(gp) = self.picked.and_then(|i| self.session.points().get(i)).and_then(|p| p.gp_index) else {
+            return;
+        };
+        match self.session.delete_point(gp) {
+            Ok(()) => {
+                self.push_op(AppOp::Delete);
+                self.epoch += 1;
+            }
+            Err(e) => self.last_error = Some(e.to_string()),
+        }
+        self.picked = None;
+    }
+
+    fn start_fit(&mut self) {
+        let params = FitParams::default();
+        match HyperparameterFit::new(self.session.model().gp(), params) {
+            Ok(fit) => {
+                self.fit = Some(RunningFit { fit, max_iters: params.max_iters });
+                self.last_error = None;
+            }
+            Err(e) => self.last_error = Some(format!("cannot fit: {e}")),
+        }
+    }
+
+    /// Two iterations of the running fit per frame; applies the result when done.
+    fn step_fit(&mut self) {
+        let Some(run) = self.fit.as_mut() else { return };
+        let r = run.fit.step(2);
+        self.fit_progress = Some(FitProgress {
+            iterations: r.iterations,
+            max_iters: run.max_iters,
+            log_likelihood: (r.initial_log_likelihood, r.log_likelihood),
+            done: r.done,
+        });
+        if r.done {
+            self.fit = None;
+            self.controls.model.length_scale = r.params.length_scale;
+            self.controls.model.signal_std = r.params.signal_std;
+            self.controls.model.noise_std = r.params.noise_std;
+            self.apply_model(false);
+        }
+    }
+
+    fn keyboard(&mut self, ui: &Ui) {
+        let (redo, undo, delete) = ui.input_mut(|i| {
+            let redo = i.consume_key(Modifiers::COMMAND | Modifiers::SHIFT, Key::Z);
+            let undo = i.consume_key(Modifiers::COMMAND, Key::Z);
+            let delete =
+                i.consume_key(Modifiers::NONE, Key::Delete) || i.consume_key(Modifiers::NONE, Key::Backspace);
+            (redo, undo, delete)
+        });
+        if redo {
+            self.redo();
+        } else if undo {
+            self.undo();
+        }
+        if delete {
+            self.delete_picked();
+        }
     }
 
     fn canvas(&mut self, ui: &mut Ui) {
@@ -191,54 +594,152 @@ impl GpmdsApp {
             self.view.fit(rect, self.content_bounds(), 24.0);
             self.needs_fit = false;
         }
-        let (_response, input) = self.interaction.handle(ui, rect, &mut self.view);
+        let draw = self.controls.mode == Mode::Draw && self.bench.as_ref().is_none_or(|b| b.report().done);
+        let (response, input) = self.interaction.handle(ui, rect, &mut self.view, draw);
         if input.stroke_began {
-            self.current = Some(CapturedStroke::default());
+            self.begin_stroke();
+        }
+        for s in &input.samples {
+            if let Some(cur) = &mut self.current {
+                cur.samples.push(*s);
+            }
+            self.feed(*s);
         }
         if input.stroke_cancelled {
+            self.end_stroke();
             self.current = None;
+            self.undo();
+            self.redo_ops.clear();
+            self.redo_strokes.clear();
         }
-        if let Some(cur) = &mut self.current {
-            cur.samples.extend_from_slice(&input.samples);
-        }
-        if input.stroke_ended
-            && let Some(done) = self.current.take()
-            && done.samples.len() >= 2
-        {
-            self.strokes.push(done);
-            self.revision += 1;
+        if input.stroke_ended {
+            self.end_stroke();
         }
 
         let to_screen = self.view.to_screen(rect);
         self.to_screen = Some(to_screen);
         let visible = self.view.visible(rect);
+        let now = ui.input(|i| i.time);
+        if response.clicked()
+            && let Some(p) = response.interact_pointer_pos()
+        {
+            let shift = ui.input(|i| i.modifiers.shift);
+            let w = convert::to_world(to_screen.inverse().transform_pos(p));
+            if self.controls.mode == Mode::Launch || shift {
+                self.launch(w, now);
+            } else {
+                self.picked = self.pick(p, &to_screen);
+            }
+        }
+
         let painter = ui.painter_at(rect);
         let display = self.controls.display;
         if display.axes {
             let style = axes::AxesStyle { grid: palette::GRID, axis: palette::AXIS, text: palette::TEXT };
             axes::paint(&painter, rect, visible, self.view.scale, &to_screen, style);
         }
-        let key = RenderKey { revision: self.revision, spacing_px: display.spacing_px };
-        let (mut streamlines, mut speed_range) = (0, (0.0, 1.0));
-        if let Some(base) = &self.base {
-            let data = self.cache.get(key, base, visible, self.view.scale);
-            render::paint_streamlines(&painter, data, &to_screen, display.line_width, display.arrows);
-            (streamlines, speed_range) = (data.lines.len(), data.speed_range);
+        let key = FieldKey {
+            epoch: self.epoch,
+            revision: self.session.model().revision(),
+            spacing_px: display.spacing_px,
+            coarse: self.session.stroke_active(),
+        };
+        if display.original_overlay {
+            let base = self.session.model().base();
+            self.cache.refresh_base_lines(self.epoch, display.spacing_px, base, visible, self.view.scale);
+        }
+        self.cache.get(key, self.session.model(), visible, self.view.scale);
+        let rebuilt = self.cache.rebuilt_last();
+        if let Some((accepted, t_first)) = self.accepted_at
+            && let Some(b) = self.bench.as_mut()
+        {
+            b.record_reflect(accepted, clock::now_ms() - t_first);
+        }
+        let stamp = self.cache.rebuilds();
+        let Some(data) = self.cache.current() else { return };
+        let field = GridField { base: self.session.model().base(), grid: &data.grid };
+        self.heat.paint(ui.ctx(), &painter, &data.grid, stamp, display.heat, &to_screen);
+        if display.original_overlay {
+            let style = LineStyle { width: 1.0, colour: palette::ORIGINAL, arrows: None };
+            render::paint_streamlines(&painter, self.cache.base_lines(), &to_screen, style);
+        }
+        let arrows =
+            display.arrows.then(|| (4.0 * display.spacing_px / (0.25 * display.spacing_px)) as usize);
+        let style = LineStyle { width: display.line_width, colour: palette::LINE, arrows };
+        render::paint_streamlines(&painter, &data.lines, &to_screen, style);
+        let streamlines = data.lines.len();
+        let render_ms = data.build_ms;
+        if display.particles {
+            let area = visible.expand(0.02);
+            let count = (f64::from(display.particle_density) * MAX_PARTICLES as f64 * f64::from(rect.area())
+                / 1.0e6) as usize;
+            let dt = f64::from(ui.input(|i| i.stable_dt)).clamp(0.0, 0.05);
+            self.particles.step(&field, &area, count, dt);
+            self.particles.paint(&painter, &field, &to_screen);
+        } else {
+            self.particles.step(&field, &visible, 0, 0.0);
         }
 
-        for stroke in self.strokes.iter().chain(self.current.as_ref()) {
+        let (stroke_from, point_from) = self.clear_mark();
+        for stroke in self.strokes.iter().skip(stroke_from).chain(self.current.as_ref()) {
             paint_stroke(&painter, stroke, &to_screen);
         }
+        if display.points {
+            let style = training::PointStyle { selected: palette::SELECTED, rejected: palette::REJECTED };
+            training::paint(&painter, self.session.points(), point_from, self.picked, &to_screen, style);
+        }
+        let moving = trajectories::paint(&painter, &self.trajectories, &to_screen, now);
         if let Some(a) = self.attractor() {
             legend::attractor_marker(&painter, screen_of(&to_screen, a), palette::ATTRACTOR);
         }
         let style = legend::LegendStyle {
             background: palette::LEGEND_BG,
             text: palette::TEXT,
-            stroke: palette::STROKE,
+            stroke: palette::RAW,
             attractor: palette::ATTRACTOR,
+            selected: palette::SELECTED,
+            rejected: palette::REJECTED,
+            line: palette::LINE,
+            original: palette::ORIGINAL,
         };
-        legend::paint(&painter, rect, speed_range, style);
+        legend::paint(&painter, rect, display.heat, display.original_overlay, style);
+        self.hover(&painter, rect, &response, &input, &to_screen);
+        if moving
+            || display.particles
+            || self.bench.as_ref().is_some_and(|b| !b.report().done)
+            || self.fit.is_some()
+        {
+            ui.ctx().request_repaint();
+        }
+        self.status.streamlines = streamlines;
+        if rebuilt {
+            self.status.render_ms = Some(render_ms as f32);
+        }
+    }
+
+    fn launch(&mut self, w: [f64; 2], now: f64) {
+        if let Some(tr) = Trajectory::launch(self.session.model(), w, now) {
+            if self.trajectories.len() >= MAX_TRAJECTORIES {
+                self.trajectories.remove(0);
+            }
+            self.trajectories.push(tr);
+            self.launched += 1;
+        }
+    }
+
+    fn pick(&self, p: Pos2, to_screen: &RectTransform) -> Option<usize> {
+        let from = self.clear_mark().1;
+        training::nearest(self.session.points(), from, p, to_screen, 8.0)
+    }
+
+    fn hover(
+        &self,
+        painter: &egui::Painter,
+        rect: egui::Rect,
+        response: &egui::Response,
+        input: &canvas::CanvasInput,
+        to_screen: &RectTransform,
+    ) {
         if let Some(w) = input.hover {
             let text = format!("x = {:.3}   y = {:.3}", w[0], w[1]);
             let galley = painter.layout_no_wrap(text, FontId::monospace(11.0), palette::TEXT);
@@ -247,12 +748,19 @@ impl GpmdsApp {
             painter.rect_filled(at.expand(4.0), 4.0, palette::LEGEND_BG);
             painter.galley(at.min, galley, palette::TEXT);
         }
-        self.status.streamlines = streamlines;
+        if self.current.is_some() {
+            return;
+        }
+        let Some(p) = response.hover_pos() else { return };
+        let from = self.clear_mark().1;
+        let Some(i) = training::nearest(self.session.points(), from, p, to_screen, 8.0) else { return };
+        let Some(rec) = self.session.points().get(i) else { return };
+        training::tooltip(painter, rect, p, rec, palette::LEGEND_BG, palette::TEXT);
     }
 
     /// The attractor of the current dynamics.
     fn attractor(&self) -> Option<[f64; 2]> {
-        let a = self.base.as_ref()?.attractor();
+        let a = self.session.model().attractor();
         Some([*a.first()?, *a.get(1)?])
     }
 
@@ -260,26 +768,32 @@ impl GpmdsApp {
     fn content_bounds(&self) -> WorldRect {
         let a = self.attractor().unwrap_or(self.controls.base.attractor);
         let mut b = WorldRect::from_center_half(a, [1.5, 1.5]);
-        for s in self.strokes.iter().flat_map(|s| &s.samples) {
+        for s in self.strokes().iter().flat_map(|s| &s.samples) {
             b = b.union_point(s.x);
         }
         b
     }
 
     fn publish(&mut self) {
-        let collected = self.strokes.iter().chain(self.current.as_ref()).map(|s| s.samples.len()).sum();
+        let counts = self.session.counts();
         self.status = StatusReport {
             frames: self.frames,
-            collected,
-            selected: 0,
-            rejected: 0,
-            strokes: self.strokes.len(),
-            revision: self.revision,
+            collected: counts.collected,
+            selected: counts.selected,
+            rejected: counts.rejected,
+            strokes: self.strokes().len(),
+            revision: self.session.model().revision() + (self.epoch << 32),
             streamlines: self.status.streamlines,
             render_rebuilds: self.cache.rebuilds(),
             frame_cpu_ms_p50: self.times.percentile(0.5),
             frame_cpu_ms_p95: self.times.percentile(0.95),
             last_error: self.last_error.clone(),
+            m: self.session.model().len(),
+            gp_update_ms: self.gp_update_ms,
+            render_ms: self.status.render_ms,
+            trajectories: self.launched,
+            particles: self.particles.len(),
+            bench: self.bench.as_ref().map(|b| b.report().clone()),
         };
         if let Some(sink) = &self.sink
             && let Ok(mut slot) = sink.try_borrow_mut()
@@ -295,17 +809,14 @@ impl eframe::App for GpmdsApp {
     }
 }
 
-/// A demonstration: glow, line, and sample dots.
+/// A raw demonstration: green line with a soft glow.
 fn paint_stroke(painter: &egui::Painter, stroke: &CapturedStroke, to_screen: &RectTransform) {
     let pts: Vec<Pos2> = stroke.samples.iter().map(|s| screen_of(to_screen, s.x)).collect();
     if pts.len() >= 2 {
-        painter.add(Shape::line(pts.clone(), Stroke::new(6.0, palette::STROKE.gamma_multiply(0.25))));
-        painter.add(Shape::line(pts.clone(), Stroke::new(2.5, palette::STROKE)));
-    }
-    for p in pts.iter().step_by(4) {
-        painter.circle_filled(*p, 2.0, Color32::WHITE);
+        painter.add(Shape::line(pts.clone(), Stroke::new(7.0, palette::RAW.gamma_multiply(0.18))));
+        painter.add(Shape::line(pts.clone(), Stroke::new(2.2, palette::RAW)));
     }
     if let Some(first) = pts.first() {
-        painter.circle_stroke(*first, 4.0, Stroke::new(1.5, palette::STROKE));
+        painter.circle(*first, 4.0, Color32::from_black_alpha(180), Stroke::new(1.5, palette::RAW));
     }
 }

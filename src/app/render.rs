@@ -1,272 +1,341 @@
-//! Render data for the flow field (streamlines), cached on the model revision and the view.
+//! Render data for the reshaped flow: a modulation grid (phi, kappa, influence) over the view, the
+//! evenly spaced streamlines of the reshaped field traced on it, and the original field's streamlines.
 //!
-//! Streamlines are rebuilt only when the revision (dynamics or settings) or the density changes, when
-//! the visible area leaves the computed domain, or when the zoom moved by more than [`REZOOM`]; a frame
-//! that changes nothing reuses the cached lines and only maps them to the screen.
+//! The GP is evaluated once per rebuild on a grid through the core's separable path
+//! ([`GpMds::modulation_grid`], O(M w^2) + O(nodes)); streamlines are then traced on
+//! [`GridField`], the exact original dynamics `f` times `M(theta)` with `theta` interpolated bilinearly
+//! between nodes, so tracing costs O(1) per evaluation whatever M is. Render data is rebuilt only when
+//! its [`FieldKey`] changes, when the visible area leaves the computed domain, or when the zoom moved
+//! by more than [`REZOOM`]; other frames only map cached lines to the screen. While a stroke is drawn
+//! the grid is coarse ([`COARSE_NODE_PX`]) so each accepted point is reflected within the frame; the
+//! fine grid follows once the pen lifts (progressive refinement).
 
-use crate::dynamics::Dynamics;
+use crate::dynamics::{BaseDynamics, Dynamics};
+use crate::field::{SpacingParams, Streamline, evenly_spaced_streamlines};
+use crate::geometry::Rect;
+use crate::model::{GpMds, ModulationGrid};
+use crate::modulation::{Theta2, apply_2d};
 use egui::emath::RectTransform;
-use egui::{Color32, Painter, Shape, Stroke, Vec2};
+use egui::{Color32, Painter, Pos2, Shape, Stroke, Vec2};
 
 use super::canvas::{WorldRect, screen_of};
-use super::colormap::flow;
 
-/// Zoom ratio (either way) beyond which streamlines are rebuilt at the new density.
+/// Zoom ratio (either way) beyond which render data is rebuilt at the new density.
 const REZOOM: f64 = 1.6;
+/// Grid node spacing in screen points when idle.
+pub const FINE_NODE_PX: f64 = 5.0;
+/// Grid node spacing in screen points while a stroke is drawn.
+pub const COARSE_NODE_PX: f64 = 10.0;
+/// Most grid nodes per axis.
+const MAX_NODES: usize = 400;
+/// Most streamline points in one rebuild.
+const MAX_LINE_POINTS: usize = 60_000;
 
-/// One polyline following the flow, with the speed `|f(x)|` at each point.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Streamline {
-    /// World points in flow order (from upstream to downstream).
-    pub points: Vec<[f64; 2]>,
-    /// `|f(x)|` at each point.
-    pub speeds: Vec<f64>,
-}
-
-/// What the cached streamlines were built for.
+/// What cached render data was built for.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RenderKey {
-    /// Revision of the dynamics + settings.
+pub struct FieldKey {
+    /// App-level epoch: bumped whenever the session is replaced or its base changes.
+    pub epoch: u64,
+    /// [`GpMds::revision`] of the model.
     pub revision: u64,
     /// Streamline separation in screen points.
     pub spacing_px: f32,
+    /// Coarse (drawing) or fine (idle) grid.
+    pub coarse: bool,
 }
 
-/// Streamlines over a domain, plus the speed range for the colour map.
+/// The reshaped field evaluated from a [`ModulationGrid`]: `xdot = (1 + kappa(x)) R(phi(x)) f(x)`
+/// with `(phi, kappa)` interpolated bilinearly; `M = I` outside the grid. O(1) per evaluation.
+#[derive(Debug, Clone, Copy)]
+pub struct GridField<'a> {
+    /// Original dynamics `f`.
+    pub base: &'a BaseDynamics,
+    /// Effective modulation on the grid.
+    pub grid: &'a ModulationGrid,
+}
+
+impl GridField<'_> {
+    /// Bilinear `(phi, kappa, influence)` at `x`; zeros outside the grid. O(1).
+    pub fn theta(&self, x: [f64; 2]) -> [f64; 3] {
+        let g = self.grid;
+        let u = (x[0] - g.origin[0]) / g.step[0];
+        let v = (x[1] - g.origin[1]) / g.step[1];
+        if !(u >= 0.0 && v >= 0.0 && u <= (g.nx - 1) as f64 && v <= (g.ny - 1) as f64) {
+            return [0.0; 3];
+        }
+        let (i, j) = ((u as usize).min(g.nx.saturating_sub(2)), (v as usize).min(g.ny.saturating_sub(2)));
+        let (fu, fv) = (u - i as f64, v - j as f64);
+        let at = |c: &[f64], ii: usize, jj: usize| c.get(jj * g.nx + ii).copied().unwrap_or(0.0);
+        let lerp = |c: &[f64]| {
+            let a = at(c, i, j) + fu * (at(c, i + 1, j) - at(c, i, j));
+            let b = at(c, i, j + 1) + fu * (at(c, i + 1, j + 1) - at(c, i, j + 1));
+            a + fv * (b - a)
+        };
+        [lerp(&g.phi), lerp(&g.kappa), lerp(&g.influence)]
+    }
+}
+
+impl Dynamics for GridField<'_> {
+    fn dim(&self) -> usize {
+        2
+    }
+
+    fn attractor(&self) -> &[f64] {
+        self.base.attractor()
+    }
+
+    fn velocity_into(&self, x: &[f64], out: &mut [f64]) {
+        let mut f = [0.0; 2];
+        self.base.velocity_into(x, &mut f);
+        let (Some(&x0), Some(&x1)) = (x.first(), x.get(1)) else { return };
+        let [phi, kappa, _] = self.theta([x0, x1]);
+        let v = apply_2d(Theta2 { phi, kappa }, f);
+        out[..2].copy_from_slice(&v);
+    }
+}
+
+/// Cached render data of the reshaped flow.
 #[derive(Debug, Clone)]
-pub struct RenderData {
-    key: RenderKey,
+pub struct FieldData {
+    key: FieldKey,
     domain: WorldRect,
     scale: f64,
-    /// The lines.
+    /// Effective modulation on the grid over `domain`.
+    pub grid: ModulationGrid,
+    /// Streamlines of the reshaped flow.
     pub lines: Vec<Streamline>,
-    /// Speeds mapped to the ends of the colour map (5th and 95th percentile).
-    pub speed_range: (f64, f64),
+    /// Wall time of the last rebuild (ms).
+    pub build_ms: f64,
 }
 
-/// Holds the last [`RenderData`] and rebuilds it only when needed.
+impl FieldData {
+    /// The key this data was built for.
+    pub fn key(&self) -> FieldKey {
+        self.key
+    }
+}
+
+/// Holds the last [`FieldData`] and the original flow's streamlines; rebuilds only when stale.
 #[derive(Debug, Default)]
 pub struct RenderCache {
-    data: Option<RenderData>,
+    data: Option<FieldData>,
+    base_lines: Option<(u64, f32, WorldRect, f64, Vec<Streamline>)>,
     rebuilds: u64,
+    fresh: bool,
+}
+
+fn stale(key_eq: bool, domain: &WorldRect, scale: f64, visible: &WorldRect, now: f64) -> bool {
+    !(key_eq && domain.contains_rect(visible) && (scale / now).max(now / scale) < REZOOM)
+}
+
+/// A zero modulation grid (what an empty GP gives), for when the core grid is unavailable.
+fn zero_grid(origin: [f64; 2], step: [f64; 2], nx: usize, ny: usize) -> ModulationGrid {
+    let n = nx * ny;
+    ModulationGrid { nx, ny, origin, step, phi: vec![0.0; n], kappa: vec![0.0; n], influence: vec![0.0; n] }
+}
+
+fn core_rect(r: &WorldRect) -> Option<Rect> {
+    Rect::new(r.min, r.max).ok()
+}
+
+fn spacing_params(seed: [f64; 2]) -> Option<crate::field::ValidSpacingParams> {
+    SpacingParams { seeds: vec![seed], max_points: MAX_LINE_POINTS, ..SpacingParams::default() }.check().ok()
 }
 
 impl RenderCache {
-    /// The render data for `key` covering `visible` at `scale` (points per unit). Rebuilds (cost of
-    /// the tracer, about O(domain area / d_sep^2) field evaluations) only when stale, else O(1).
-    pub fn get(
-        &mut self,
-        key: RenderKey,
-        field: &dyn Dynamics,
-        visible: WorldRect,
-        scale: f64,
-    ) -> &RenderData {
-        let fresh = self.data.as_ref().is_some_and(|d| {
-            d.key == key
-                && d.domain.contains_rect(&visible)
-                && (d.scale / scale).max(scale / d.scale) < REZOOM
-        });
-        if !fresh {
-            self.data = None;
-        }
-        self.data.get_or_insert_with(|| {
-            let domain = visible.expand(0.5);
+    /// Render data for `model` under `key`, covering `visible` at `scale` (points per world unit).
+    /// Rebuild cost: the modulation grid (see the module docs) plus O(area / (d_sep step)) O(1)
+    /// field evaluations; O(1) when fresh.
+    pub fn get(&mut self, key: FieldKey, model: &GpMds, visible: WorldRect, scale: f64) -> &FieldData {
+        let is_stale =
+            self.data.as_ref().is_none_or(|d| stale(d.key == key, &d.domain, d.scale, &visible, scale));
+        self.fresh = is_stale;
+        if is_stale {
+            let t0 = super::clock::now_ms();
+            let domain = visible.expand(0.15);
+            let node_px = if key.coarse { COARSE_NODE_PX } else { FINE_NODE_PX };
+            let step = node_px / scale;
+            let [w, h] = domain.size();
+            let nx = ((w / step).ceil() as usize + 1).clamp(2, MAX_NODES);
+            let ny = ((h / step).ceil() as usize + 1).clamp(2, MAX_NODES);
+            let st = [w / (nx - 1) as f64, h / (ny - 1) as f64];
+            let grid = if model.is_empty() {
+                zero_grid(domain.min, st, nx, ny)
+            } else {
+                model
+                    .modulation_grid(domain.min, st, nx, ny)
+                    .unwrap_or_else(|_| zero_grid(domain.min, st, nx, ny))
+            };
             let d_sep = f64::from(key.spacing_px) / scale;
-            let lines = placeholder_streamlines(field, domain, d_sep);
-            let speed_range = speed_range(&lines);
+            let field = GridField { base: model.base(), grid: &grid };
+            let seed = attractor_of(model.base()).map_or(visible_center(&visible), |a| [a[0] + d_sep, a[1]]);
+            let lines = match (core_rect(&domain), spacing_params(seed)) {
+                (Some(r), Some(p)) => evenly_spaced_streamlines(&field, &r, d_sep, &p).unwrap_or_default(),
+                _ => Vec::new(),
+            };
             self.rebuilds += 1;
-            RenderData { key, domain, scale, lines, speed_range }
+            let build_ms = super::clock::now_ms() - t0;
+            self.data = Some(FieldData { key, domain, scale, grid, lines, build_ms });
+        }
+        // Just filled when it was stale.
+        self.data.get_or_insert_with(|| FieldData {
+            key,
+            domain: visible,
+            scale,
+            grid: zero_grid(visible.min, [1.0, 1.0], 2, 2),
+            lines: Vec::new(),
+            build_ms: 0.0,
         })
     }
 
-    /// How many times the data was rebuilt (for tests and the status panel).
+    /// Refreshes the original dynamics' streamlines (keyed on `epoch` and the spacing; same staleness
+    /// rules); read them with [`RenderCache::base_lines`].
+    pub fn refresh_base_lines(
+        &mut self,
+        epoch: u64,
+        spacing_px: f32,
+        base: &BaseDynamics,
+        visible: WorldRect,
+        scale: f64,
+    ) {
+        let is_stale = self.base_lines.as_ref().is_none_or(|(e, s, dom, sc, _)| {
+            stale(*e == epoch && *s == spacing_px, dom, *sc, &visible, scale)
+        });
+        if is_stale {
+            let domain = visible.expand(0.15);
+            let d_sep = f64::from(spacing_px) / scale;
+            let seed = attractor_of(base).map_or(visible_center(&visible), |a| [a[0] + d_sep, a[1]]);
+            let lines = match (core_rect(&domain), spacing_params(seed)) {
+                (Some(r), Some(p)) => evenly_spaced_streamlines(base, &r, d_sep, &p).unwrap_or_default(),
+                _ => Vec::new(),
+            };
+            self.base_lines = Some((epoch, spacing_px, domain, scale, lines));
+        }
+    }
+
+    /// The original dynamics' streamlines as last refreshed.
+    pub fn base_lines(&self) -> &[Streamline] {
+        self.base_lines.as_ref().map_or(&[], |(.., l)| l.as_slice())
+    }
+
+    /// The current data without rebuilding.
+    pub fn current(&self) -> Option<&FieldData> {
+        self.data.as_ref()
+    }
+
+    /// Whether the last [`RenderCache::get`] rebuilt.
+    pub fn rebuilt_last(&self) -> bool {
+        self.fresh
+    }
+
+    /// How many times the reshaped data was rebuilt (for tests and the status panel).
     pub fn rebuilds(&self) -> u64 {
         self.rebuilds
     }
 }
 
-/// 5th and 95th percentile of all speeds (`(0, 1)` when there are none).
-fn speed_range(lines: &[Streamline]) -> (f64, f64) {
-    let mut all: Vec<f64> =
-        lines.iter().flat_map(|l| l.speeds.iter().copied()).filter(|s| s.is_finite()).collect();
-    if all.is_empty() {
-        return (0.0, 1.0);
-    }
-    all.sort_by(f64::total_cmp);
-    let at = |q: f64| all[((all.len() - 1) as f64 * q).round() as usize];
-    let (lo, hi) = (at(0.05), at(0.95));
-    if hi > lo { (lo, hi) } else { (lo, lo + 1.0) }
+fn attractor_of(base: &BaseDynamics) -> Option<[f64; 2]> {
+    let a = base.attractor();
+    Some([*a.first()?, *a.get(1)?])
 }
 
-/// TEMPORARY placeholder until the lead merges `crate::field::evenly_spaced_streamlines`; then this
-/// function is deleted and [`RenderCache::get`] calls the core instead.
-///
-/// A simplified Jobard-Lefer tracer: seeds on a `d_sep` grid, unit-speed midpoint (RK2) steps of
-/// `d_sep / 5` in both directions, stopping at the domain edge, near the attractor, where `|f| ~ 0`, or
-/// within `d_sep / 2` of an earlier line (checked through a bucket grid of cell size `d_sep`).
-fn placeholder_streamlines(field: &dyn Dynamics, domain: WorldRect, d_sep: f64) -> Vec<Streamline> {
-    let [w, h] = domain.size();
-    if field.dim() != 2 || !(d_sep > 0.0 && w > 0.0 && h > 0.0) {
-        return Vec::new();
-    }
-    let cols = ((w / d_sep).ceil() as usize).clamp(1, 400);
-    let rows = ((h / d_sep).ceil() as usize).clamp(1, 400);
-    let mut buckets: Vec<Vec<[f64; 2]>> = vec![Vec::new(); cols * rows];
-    let bucket = |p: [f64; 2]| -> Option<(usize, usize)> {
-        let c = ((p[0] - domain.min[0]) / d_sep).floor();
-        let r = ((p[1] - domain.min[1]) / d_sep).floor();
-        (c >= 0.0 && r >= 0.0 && (c as usize) < cols && (r as usize) < rows)
-            .then_some((c as usize, r as usize))
-    };
-    let too_close = |buckets: &[Vec<[f64; 2]>], p: [f64; 2], dist: f64| -> bool {
-        let Some((c, r)) = bucket(p) else { return true };
-        (r.saturating_sub(1)..=(r + 1).min(rows - 1)).any(|rr| {
-            (c.saturating_sub(1)..=(c + 1).min(cols - 1))
-                .any(|cc| buckets[rr * cols + cc].iter().any(|q| (q[0] - p[0]).hypot(q[1] - p[1]) < dist))
-        })
-    };
-    let attractor = [field.attractor()[0], field.attractor()[1]];
-    let step = d_sep / 5.0;
-    let max_steps = (4.0 * (w + h) / step) as usize;
-    let mut v = [0.0; 2];
-    let dir = |x: [f64; 2], sign: f64, v: &mut [f64; 2]| -> Option<[f64; 2]> {
-        field.velocity_into(&x, v);
-        let n = v[0].hypot(v[1]);
-        (n > 1e-12 && n.is_finite()).then(|| [sign * v[0] / n, sign * v[1] / n])
-    };
-    let mut lines = Vec::new();
-    let mut total = 0usize;
-    for r in 0..rows {
-        for c in 0..cols {
-            let seed = [domain.min[0] + (c as f64 + 0.5) * d_sep, domain.min[1] + (r as f64 + 0.5) * d_sep];
-            if too_close(&buckets, seed, d_sep) || total > 200_000 {
-                continue;
-            }
-            let mut halves = [Vec::new(), Vec::new()];
-            for (half, sign) in halves.iter_mut().zip([1.0, -1.0]) {
-                let mut x = seed;
-                for _ in 0..max_steps {
-                    let Some(d1) = dir(x, sign, &mut v) else { break };
-                    let mid = [x[0] + 0.5 * step * d1[0], x[1] + 0.5 * step * d1[1]];
-                    let Some(d2) = dir(mid, sign, &mut v) else { break };
-                    let next = [x[0] + step * d2[0], x[1] + step * d2[1]];
-                    let near_attractor = (next[0] - attractor[0]).hypot(next[1] - attractor[1]) < step;
-                    if !domain.contains(next) || too_close(&buckets, next, 0.5 * d_sep) {
-                        break;
-                    }
-                    half.push(next);
-                    x = next;
-                    if near_attractor {
-                        break;
-                    }
-                }
-            }
-            let [forward, backward] = halves;
-            let points: Vec<[f64; 2]> =
-                backward.into_iter().rev().chain(std::iter::once(seed)).chain(forward).collect();
-            if points.len() < 6 {
-                continue;
-            }
-            for p in &points {
-                if let Some((bc, br)) = bucket(*p) {
-                    buckets[br * cols + bc].push(*p);
-                }
-            }
-            total += points.len();
-            let speeds =
-                points.iter().map(|p| field.velocity(p).iter().map(|c| c * c).sum::<f64>().sqrt()).collect();
-            lines.push(Streamline { points, speeds });
-        }
-    }
-    lines
+fn visible_center(v: &WorldRect) -> [f64; 2] {
+    [0.5 * (v.min[0] + v.max[0]), 0.5 * (v.min[1] + v.max[1])]
 }
 
-/// Paints the streamlines: chunks of about eight segments coloured by their mean speed (`colormap::flow` over
-/// `speed_range`), plus an arrowhead every ~`arrow_every` points along each line. O(total points).
+/// How streamlines are stroked.
+#[derive(Debug, Clone, Copy)]
+pub struct LineStyle {
+    /// Width in points.
+    pub width: f32,
+    /// Colour.
+    pub colour: Color32,
+    /// Arrowheads every so many points (`None`: none).
+    pub arrows: Option<usize>,
+}
+
+/// Paints streamlines as polylines with optional arrowheads. O(total points).
 pub fn paint_streamlines(
     painter: &Painter,
-    data: &RenderData,
+    lines: &[Streamline],
     to_screen: &RectTransform,
-    width: f32,
-    arrows: bool,
+    style: LineStyle,
 ) {
-    let (lo, hi) = data.speed_range;
-    let colour_of = |s: f64| {
-        let c = flow(((s - lo) / (hi - lo)) as f32);
-        Color32::from_rgba_unmultiplied(c.r(), c.g(), c.b(), 230)
-    };
-    let mut shapes = Vec::new();
-    for line in &data.lines {
-        let screen: Vec<_> = line.points.iter().map(|p| screen_of(to_screen, *p)).collect();
-        for (k, chunk) in screen.windows(2).collect::<Vec<_>>().chunks(8).enumerate() {
-            let start = k * 8;
-            let pts: Vec<_> = chunk.iter().map(|w| w[0]).chain(chunk.last().map(|w| w[1])).collect();
-            let mean =
-                line.speeds[start..(start + chunk.len() + 1).min(line.speeds.len())].iter().sum::<f64>()
-                    / (chunk.len() + 1) as f64;
-            shapes.push(Shape::line(pts, Stroke::new(width, colour_of(mean))));
-        }
-        if arrows && screen.len() > 10 {
-            let every = 40;
+    let mut shapes = Vec::with_capacity(lines.len() * 2);
+    for line in lines {
+        let screen: Vec<Pos2> = line.points.iter().map(|p| screen_of(to_screen, *p)).collect();
+        if let Some(every) = style.arrows
+            && screen.len() > every / 2 + 1
+        {
             let mut i = every / 2;
             while i + 1 < screen.len() {
                 let d = screen[i + 1] - screen[i];
                 if d.length() > 0.1 {
-                    shapes.push(arrowhead(screen[i], d.normalized(), 4.5, colour_of(line.speeds[i])));
+                    shapes.push(arrowhead(screen[i], d.normalized(), 2.0 + 1.6 * style.width, style.colour));
                 }
                 i += every;
             }
         }
+        shapes.push(Shape::line(screen, Stroke::new(style.width, style.colour)));
     }
     painter.extend(shapes);
 }
 
 /// A filled triangle with its tip `size` ahead of `at` along unit `dir`.
-fn arrowhead(at: egui::Pos2, dir: Vec2, size: f32, colour: Color32) -> Shape {
+fn arrowhead(at: Pos2, dir: Vec2, size: f32, colour: Color32) -> Shape {
     let n = dir.rot90();
     let tip = at + dir * size;
     let back = at - dir * size;
-    Shape::convex_polygon(vec![tip, back + n * size * 0.8, back - n * size * 0.8], colour, Stroke::NONE)
+    Shape::convex_polygon(vec![tip, back + n * size * 0.75, back - n * size * 0.75], colour, Stroke::NONE)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::dynamics::LinearDynamics;
+    use crate::model::ModelSettings;
 
     fn visible() -> WorldRect {
         WorldRect { min: [-2.0, -1.5], max: [2.0, 1.5] }
     }
 
+    fn model() -> GpMds {
+        let base = BaseDynamics::Linear(LinearDynamics::planar(1.0, 0.3, [0.0, 0.0]).unwrap());
+        GpMds::new(base, ModelSettings::default()).unwrap()
+    }
+
     #[test]
-    fn lines_follow_the_flow_and_keep_their_distance() {
-        let field = LinearDynamics::planar(1.0, 0.6, [0.0, 0.0]).unwrap();
-        let lines = placeholder_streamlines(&field, visible(), 0.25);
-        assert!(lines.len() > 10, "{}", lines.len());
-        for line in &lines {
-            assert_eq!(line.points.len(), line.speeds.len());
-            for w in line.points.windows(2) {
-                let v = field.velocity(&w[0]);
-                let along = (w[1][0] - w[0][0]) * v[0] + (w[1][1] - w[0][1]) * v[1];
-                assert!(along > 0.0, "segment against the flow at {:?}", w[0]);
-            }
+    fn grid_field_matches_the_model_near_nodes() {
+        let mut m = model();
+        for k in 0..30 {
+            m.offer(&[-0.5 + 0.03 * f64::from(k), 0.6], &[0.8, 0.0]).unwrap();
         }
+        let mut cache = RenderCache::default();
+        let key = FieldKey { epoch: 0, revision: m.revision(), spacing_px: 30.0, coarse: false };
+        let data = cache.get(key, &m, visible(), 200.0);
+        let field = GridField { base: m.base(), grid: &data.grid };
+        for x in [[0.0, 0.6], [0.3, 0.55], [-1.5, -1.0]] {
+            let (a, b) = (field.velocity(&x), m.velocity(&x));
+            let err = (a[0] - b[0]).hypot(a[1] - b[1]);
+            assert!(err < 0.05 * (1.0 + b[0].hypot(b[1])), "at {x:?}: grid {a:?} vs model {b:?}");
+        }
+        assert!(data.lines.len() > 10, "{}", data.lines.len());
     }
 
     #[test]
     fn cache_rebuilds_only_on_change() {
-        let field = LinearDynamics::planar(1.0, 0.3, [0.0, 0.0]).unwrap();
-        let key = RenderKey { revision: 1, spacing_px: 30.0 };
+        let m = model();
+        let key = FieldKey { epoch: 0, revision: 1, spacing_px: 30.0, coarse: false };
         let mut cache = RenderCache::default();
-        cache.get(key, &field, visible(), 100.0);
-        cache.get(key, &field, visible(), 110.0);
+        cache.get(key, &m, visible(), 100.0);
+        cache.get(key, &m, visible(), 110.0);
         assert_eq!(cache.rebuilds(), 1);
-        cache.get(RenderKey { revision: 2, ..key }, &field, visible(), 110.0);
+        cache.get(FieldKey { revision: 2, ..key }, &m, visible(), 110.0);
         assert_eq!(cache.rebuilds(), 2);
-        cache.get(RenderKey { revision: 2, ..key }, &field, visible(), 300.0);
+        cache.get(FieldKey { revision: 2, ..key }, &m, visible(), 300.0);
         assert_eq!(cache.rebuilds(), 3);
         let far = WorldRect { min: [10.0, 10.0], max: [11.0, 11.0] };
-        cache.get(RenderKey { revision: 2, ..key }, &field, far, 300.0);
+        cache.get(FieldKey { revision: 2, ..key }, &m, far, 300.0);
         assert_eq!(cache.rebuilds(), 4);
     }
 }

@@ -75,7 +75,7 @@ pub struct StatusReport {
     pub frames: u64,
     /// Demonstration samples captured (all strokes).
     pub collected: usize,
-    /// Samples the selection accepted into the GP (0 until the model is wired in).
+    /// Samples currently in the GP.
     pub selected: usize,
     /// Samples the selection rejected.
     pub rejected: usize,
@@ -93,6 +93,43 @@ pub struct StatusReport {
     pub frame_cpu_ms_p95: Option<f32>,
     /// The last error shown to the user, if any.
     pub last_error: Option<String>,
+    /// GP training-set size M.
+    pub m: usize,
+    /// Wall time of the last frame's GP work (offering samples), ms.
+    pub gp_update_ms: Option<f32>,
+    /// Wall time of the last render-data rebuild (modulation grid + streamlines), ms.
+    pub render_ms: Option<f32>,
+    /// Launched trajectories on the canvas.
+    pub trajectories: usize,
+    /// Live particles.
+    pub particles: usize,
+    /// The scripted benchmark (`?bench=draw`), when running or done.
+    pub bench: Option<BenchReport>,
+}
+
+/// Result of the scripted drawing benchmark.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct BenchReport {
+    /// Finished.
+    pub done: bool,
+    /// "fill" (building up M), "draw" (measured stroke) or "done".
+    pub phase: &'static str,
+    /// Measured frames (during the drawn stroke).
+    pub frames: usize,
+    /// Frame CPU time percentiles over the measured frames, ms.
+    pub p50: Option<f32>,
+    /// 95th percentile, ms.
+    pub p95: Option<f32>,
+    /// Maximum, ms.
+    pub max: Option<f32>,
+    /// Points in the GP when the measured stroke started.
+    pub selected: usize,
+    /// Points accepted during the measured stroke.
+    pub accepted_while_drawing: usize,
+    /// Time from an accepted point to the rebuilt field, 95th percentile (ms, same frame).
+    pub reflect_ms_p95: Option<f32>,
+    /// Frames between an accepted point and the field showing it (0: the same frame).
+    pub reflect_frames: u32,
 }
 
 #[cfg(test)]

@@ -1,5 +1,6 @@
 //! Browser entry (wasm32 only): starts eframe on the page's canvas, removes the loading text, shows
-//! start failures and panics in the page, and exposes `window.gpmdsStatus()`.
+//! start failures and panics in the page, exposes `window.gpmdsStatus()`, and starts the scripted
+//! benchmark when the URL has `?bench=draw`.
 //!
 //! `gpmdsStatus()` returns the app's latest [`StatusReport`](super::status::StatusReport) as a JSON
 //! string; the app publishes it after every frame into a shared `Rc<RefCell<..>>` that the JS closure
@@ -66,11 +67,18 @@ async fn start_on_canvas(runner: &eframe::WebRunner, sink: StatusSink) -> Result
             eframe::WebOptions::default(),
             Box::new(move |cc| {
                 GpmdsApp::setup_context(&cc.egui_ctx);
-                Ok(Box::new(GpmdsApp::new().with_status_sink(sink)))
+                Ok(Box::new(GpmdsApp::new().with_status_sink(sink).with_bench(bench_requested())))
             }),
         )
         .await
         .map_err(|e| describe(&e))
+}
+
+/// Whether the page URL asks for the scripted benchmark (`?bench=draw`).
+fn bench_requested() -> bool {
+    web_sys::window()
+        .and_then(|w| w.location().search().ok())
+        .is_some_and(|q| q.trim_start_matches('?').split('&').any(|kv| kv == "bench=draw"))
 }
 
 /// `window.gpmdsStatus = () => JSON string`.

@@ -1,0 +1,118 @@
+//! Animated particles flowing along the reshaped field (a fieldplay-like look).
+//!
+//! Each particle is advected with explicit Euler steps on the cached [`GridField`](super::render::GridField)
+//! (O(1) per step, whatever M is), lives a random number of frames, and is drawn as a short streak
+//! `x -> x - v tau` that fades in and out with its age. Respawn positions come from a small
+//! deterministic xorshift generator, so runs are reproducible.
+
+use egui::emath::RectTransform;
+use egui::{Color32, Painter, Shape, Stroke};
+
+use crate::dynamics::Dynamics;
+
+use super::canvas::{WorldRect, screen_of};
+
+/// Most particles (density 1).
+pub const MAX_PARTICLES: usize = 4000;
+/// Streak length in seconds of flow.
+const TAU: f64 = 0.06;
+
+#[derive(Debug, Clone, Copy)]
+struct Particle {
+    x: [f64; 2],
+    age: u32,
+    life: u32,
+}
+
+/// The particle system.
+#[derive(Debug, Clone)]
+pub struct Particles {
+    items: Vec<Particle>,
+    rng: u64,
+}
+
+impl Default for Particles {
+    fn default() -> Self {
+        Self { items: Vec::new(), rng: 0x9E37_79B9_7F4A_7C15 }
+    }
+}
+
+impl Particles {
+    fn next(&mut self) -> f64 {
+        // xorshift64*
+        self.rng ^= self.rng >> 12;
+        self.rng ^= self.rng << 25;
+        self.rng ^= self.rng >> 27;
+        (self.rng.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    fn spawn(&mut self, area: &WorldRect) -> Particle {
+        let [w, h] = area.size();
+        let (u, v, l) = (self.next(), self.next(), self.next());
+        Particle { x: [area.min[0] + u * w, area.min[1] + v * h], age: 0, life: 40 + (l * 80.0) as u32 }
+    }
+
+    /// Number of live particles.
+    #[allow(clippy::len_without_is_empty)]
+    pub fn len(&self) -> usize {
+        self.items.len()
+    }
+
+    /// Keeps `count` particles inside `area` and advances them by `dt` seconds on `field`. O(count).
+    pub fn step(&mut self, field: &dyn Dynamics, area: &WorldRect, count: usize, dt: f64) {
+        let count = count.min(MAX_PARTICLES);
+        self.items.truncate(count);
+        while self.items.len() < count {
+            let mut p = self.spawn(area);
+            p.age = (self.next() * f64::from(p.life)) as u32;
+            self.items.push(p);
+        }
+        let mut v = [0.0; 2];
+        for k in 0..self.items.len() {
+            let p = self.items[k];
+            field.velocity_into(&p.x, &mut v);
+            let x = [p.x[0] + dt * v[0], p.x[1] + dt * v[1]];
+            let dead = p.age >= p.life || !area.contains(x) || !(v[0].is_finite() && v[1].is_finite());
+            self.items[k] = if dead { self.spawn(area) } else { Particle { x, age: p.age + 1, ..p } };
+        }
+    }
+
+    /// Paints the streaks. O(count).
+    pub fn paint(&self, painter: &Painter, field: &dyn Dynamics, to_screen: &RectTransform) {
+        let mut v = [0.0; 2];
+        let mut shapes = Vec::with_capacity(self.items.len());
+        for p in &self.items {
+            field.velocity_into(&p.x, &mut v);
+            let a = screen_of(to_screen, p.x);
+            let b = screen_of(to_screen, [p.x[0] - TAU * v[0], p.x[1] - TAU * v[1]]);
+            let t = f64::from(p.age) / f64::from(p.life.max(1));
+            let fade = (4.0 * t * (1.0 - t)).clamp(0.0, 1.0);
+            let c = Color32::from_rgba_unmultiplied(225, 240, 255, (200.0 * fade) as u8);
+            shapes.push(Shape::line_segment([b, a], Stroke::new(1.6, c)));
+        }
+        painter.extend(shapes);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dynamics::LinearDynamics;
+
+    #[test]
+    fn particles_stay_inside_and_follow_the_flow() {
+        let sys = LinearDynamics::planar(1.0, 0.0, [0.0, 0.0]).unwrap();
+        let area = WorldRect { min: [-1.0, -1.0], max: [1.0, 1.0] };
+        let mut ps = Particles::default();
+        ps.step(&sys, &area, 100, 0.0);
+        assert_eq!(ps.len(), 100);
+        let r0: f64 = ps.items.iter().map(|p| p.x[0].hypot(p.x[1])).sum();
+        ps.step(&sys, &area, 100, 0.05);
+        assert!(ps.items.iter().all(|p| area.contains(p.x)));
+        let r1: f64 = ps.items.iter().filter(|p| p.age > 0).map(|p| p.x[0].hypot(p.x[1])).sum();
+        let n1 = ps.items.iter().filter(|p| p.age > 0).count() as f64;
+        assert!(r1 / n1 < r0 / 100.0 + 0.2, "particles must move inwards on a stable node");
+        ps.step(&sys, &area, 10, 0.05);
+        assert_eq!(ps.len(), 10);
+    }
+}
