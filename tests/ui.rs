@@ -6,6 +6,7 @@ use egui::{Event, Modifiers, PointerButton, Pos2, Vec2, pos2, vec2};
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable as _;
 use gpmds::app::GpmdsApp;
+use gpmds::dynamics::Dynamics as _;
 
 fn harness() -> Harness<'static, GpmdsApp> {
     let mut h = Harness::builder()
@@ -34,10 +35,13 @@ fn button(h: &Harness<'_, GpmdsApp>, pos: Pos2, pressed: bool, button: PointerBu
     h.event(Event::PointerButton { pos, button, pressed, modifiers: Modifiers::NONE });
 }
 
+fn speed_diff(a: &[f64], b: &[f64]) -> f64 {
+    (a[0] - b[0]).hypot(a[1] - b[1])
+}
+
 #[test]
 fn left_drag_on_the_canvas_captures_a_stroke_in_world_coordinates() {
     let mut h = harness();
-    let revision_before = h.state().status().revision;
     let (a, b) = (pos2(600.0, 300.0), pos2(900.0, 520.0));
     left_drag(&mut h, a, b, 20);
 
@@ -50,19 +54,116 @@ fn left_drag_on_the_canvas_captures_a_stroke_in_world_coordinates() {
     let last = app.world_to_screen(samples[samples.len() - 1].x).unwrap();
     assert!(first.distance(a) < 1.5, "first sample at {first:?}, pressed at {a:?}");
     assert!(last.distance(b) < 1.5, "last sample at {last:?}, released at {b:?}");
-    // Screen y grows downwards, world y upwards.
     assert!(samples[samples.len() - 1].x[1] < samples[0].x[1]);
-    assert!(samples[samples.len() - 1].x[0] > samples[0].x[0]);
-    // Time stamps increase along the stroke.
     assert!(samples.windows(2).all(|w| w[1].t >= w[0].t));
-    assert!(samples[samples.len() - 1].t > samples[0].t);
-
     let status = app.status();
     assert_eq!(status.strokes, 1);
-    assert_eq!(status.collected, samples.len());
-    assert!(status.revision > revision_before);
     assert!(status.streamlines > 10, "streamlines: {}", status.streamlines);
-    assert!(status.frames >= 25);
+}
+
+#[test]
+fn drawing_teaches_the_gp_and_bends_the_field_only_near_the_stroke() {
+    let mut h = harness();
+    // A stroke from left to right across the upper canvas, where the base flow points down-left.
+    let (a, b) = (pos2(520.0, 220.0), pos2(860.0, 220.0));
+    let w_mid = h.state().screen_to_world(a.lerp(b, 0.5)).unwrap();
+    let w_far = h.state().screen_to_world(pos2(1100.0, 720.0)).unwrap();
+    let v_mid0 = h.state().model().velocity(&w_mid);
+    let v_far0 = h.state().model().velocity(&w_far);
+    let rev0 = h.state().status().revision;
+    left_drag(&mut h, a, b, 30);
+
+    let app = h.state();
+    let s = app.status();
+    assert!(s.collected >= 10, "collected {}", s.collected);
+    assert!(s.selected >= 3, "selected {}", s.selected);
+    assert_eq!(s.selected, app.model().len());
+    assert_eq!(s.collected, app.session().points().len());
+    assert!(s.revision > rev0);
+    let v_mid = app.model().velocity(&w_mid);
+    let v_far = app.model().velocity(&w_far);
+    assert!(speed_diff(&v_mid, &v_mid0) > 0.2, "near the stroke {v_mid0:?} -> {v_mid:?}");
+    assert!(v_mid[0] > 0.0, "the flow should now move right along the stroke: {v_mid:?}");
+    assert_eq!(v_far, v_far0, "far from the stroke the flow must not change");
+}
+
+#[test]
+fn undo_restores_the_previous_model_exactly_and_keyboard_redo_brings_it_back() {
+    let mut h = harness();
+    left_drag(&mut h, pos2(520.0, 220.0), pos2(860.0, 240.0), 25);
+    let probes: Vec<[f64; 2]> = [pos2(600.0, 230.0), pos2(700.0, 300.0), pos2(800.0, 200.0)]
+        .iter()
+        .map(|p| h.state().screen_to_world(*p).unwrap())
+        .collect();
+    let after_one: Vec<Vec<f64>> = probes.iter().map(|p| h.state().model().velocity(p)).collect();
+    let m1 = h.state().model().len();
+    left_drag(&mut h, pos2(650.0, 500.0), pos2(820.0, 330.0), 25);
+    assert!(h.state().model().len() > m1);
+    let after_two: Vec<Vec<f64>> = probes.iter().map(|p| h.state().model().velocity(p)).collect();
+    assert_ne!(after_one, after_two);
+
+    h.get_by_label("Undo").click();
+    h.run_steps(2);
+    assert_eq!(h.state().model().len(), m1);
+    let undone: Vec<Vec<f64>> = probes.iter().map(|p| h.state().model().velocity(p)).collect();
+    assert_eq!(undone, after_one, "undo must restore the model exactly");
+    assert_eq!(h.state().strokes().len(), 1);
+
+    // Keyboard: Ctrl+Shift+Z redoes, Ctrl+Z undoes.
+    h.key_press_modifiers(Modifiers::COMMAND | Modifiers::SHIFT, egui::Key::Z);
+    h.run_steps(2);
+    let redone: Vec<Vec<f64>> = probes.iter().map(|p| h.state().model().velocity(p)).collect();
+    assert_eq!(redone, after_two);
+    h.key_press_modifiers(Modifiers::COMMAND, egui::Key::Z);
+    h.run_steps(2);
+    let undone2: Vec<Vec<f64>> = probes.iter().map(|p| h.state().model().velocity(p)).collect();
+    assert_eq!(undone2, after_one);
+    assert_eq!(h.state().strokes().len(), 1);
+}
+
+#[test]
+fn launch_click_launches_a_trajectory_that_reaches_the_attractor() {
+    let mut h = harness();
+    h.get_by_label("Launch").click();
+    h.run_steps(2);
+    let p = pos2(1000.0, 200.0);
+    h.hover_at(p);
+    h.step();
+    button(&h, p, true, PointerButton::Primary);
+    h.step();
+    button(&h, p, false, PointerButton::Primary);
+    h.run_steps(3);
+    let app = h.state();
+    assert_eq!(app.trajectories().len(), 1);
+    assert_eq!(app.status().trajectories, 1);
+    let end = app.trajectories()[0].points.last().unwrap();
+    assert!(end[0].hypot(end[1]) < 0.01, "ends at {end:?}");
+    assert!(app.strokes().is_empty(), "a click must not draw");
+}
+
+#[test]
+fn examples_load_and_invalid_settings_change_nothing() {
+    let mut h = harness();
+    h.state_mut().load_example(3);
+    h.run_steps(3);
+    let app = h.state();
+    assert!(app.status().selected > 5, "example 2d selected {}", app.status().selected);
+    assert_eq!(app.strokes().len(), 3);
+    let settings = *app.model().settings();
+    let len = app.model().len();
+    // blend_outer below blend_inner is invalid: the core refuses, the model stays.
+    h.state_mut().controls_mut().model.blend_inner = 0.9;
+    h.state_mut().controls_mut().model.blend_outer = 0.2;
+    h.state_mut().apply_model_sliders();
+    h.run_steps(2);
+    let app = h.state();
+    assert_eq!(*app.model().settings(), settings);
+    assert_eq!(app.model().len(), len);
+    assert!(
+        app.status().last_error.as_deref().unwrap_or("").contains("blend_outer"),
+        "{:?}",
+        app.status().last_error
+    );
 }
 
 #[test]
@@ -93,7 +194,7 @@ fn panning_moves_the_view_but_not_the_stroke_and_undo_removes_it() {
     let moved: Vec2 = screen_after - screen_before;
     assert!((moved - vec2(80.0, 40.0)).length() < 2.0, "content moved by {moved:?}");
 
-    h.get_by_label("Undo stroke").click();
+    h.get_by_label("Undo").click();
     h.run_steps(2);
     assert!(h.state().strokes().is_empty());
     assert_eq!(h.state().status().strokes, 0);

@@ -371,8 +371,8 @@ pub fn display_section(ui: &mut Ui, display: &mut DisplaySettings) -> bool {
 /// Mode and history actions.
 pub fn actions_section(ui: &mut Ui, controls: &mut Controls, history: (usize, usize), changes: &mut Changes) {
     ui.horizontal(|ui| {
-        ui.selectable_value(&mut controls.mode, Mode::Draw, "✏ Draw");
-        ui.selectable_value(&mut controls.mode, Mode::Launch, "🚀 Launch");
+        ui.selectable_value(&mut controls.mode, Mode::Draw, "Draw");
+        ui.selectable_value(&mut controls.mode, Mode::Launch, "Launch");
     });
     ui.horizontal_wrapped(|ui| {
         changes.undo = ui.add_enabled(history.0 > 0, egui::Button::new("Undo")).clicked();
@@ -389,7 +389,7 @@ pub fn actions_section(ui: &mut Ui, controls: &mut Controls, history: (usize, us
 /// The examples menu; returns the chosen index.
 pub fn examples_section(ui: &mut Ui, names: &[&'static str]) -> Option<usize> {
     let mut chosen = None;
-    ui.menu_button("Examples ▾", |ui| {
+    ui.menu_button("Examples", |ui| {
         for (i, name) in names.iter().enumerate() {
             if ui.button(*name).clicked() {
                 chosen = Some(i);

@@ -4,7 +4,7 @@ use egui::{RichText, Ui};
 
 /// Contents of the help window.
 pub fn contents(ui: &mut Ui) {
-    ui.label(RichText::new("ẋ = (1 + κ(x)) R(φ(x)) f(x)").monospace().size(16.0));
+    ui.label(RichText::new("dx/dt = (1 + κ(x)) R(φ(x)) f(x)").monospace().size(16.0));
     ui.label(
         "f(x) is a stable flow into the attractor x*. Your strokes teach a Gaussian process the rotation \
          φ(x) and the speed change κ(x) that turn f into what you drew; far from your strokes φ = κ = 0, \
@@ -12,18 +12,18 @@ pub fn contents(ui: &mut Ui) {
     );
     ui.separator();
     ui.label(RichText::new("Colours").strong());
-    ui.label("• light lines: streamlines of the reshaped flow (arrows show direction)");
-    ui.label("• copper: GP influence — how strongly the data reshapes the flow there");
+    ui.label("- light lines: streamlines of the reshaped flow (arrows show direction)");
+    ui.label("- copper: GP influence - how strongly the data reshapes the flow there");
     ui.label(
-        "• blue / red (colour layer phi or kappa): clockwise / counter-clockwise rotation, slower / faster",
+        "- blue / red (colour layer phi or kappa): clockwise / counter-clockwise rotation, slower / faster",
     );
-    ui.label("• green: your raw stroke; magenta: samples the GP took; grey: samples it rejected");
-    ui.label("• black with a white dot: a launched trajectory and where it is now");
+    ui.label("- green: your raw stroke; magenta: samples the GP took; grey: samples it rejected");
+    ui.label("- black with a white dot: a launched trajectory and where it is now");
     ui.separator();
     ui.label(RichText::new("Controls").strong());
-    ui.label("• left-drag: draw a correction (the field bends as you draw)");
-    ui.label("• Launch mode or Shift+click: start a trajectory from the click");
-    ui.label("• click a sample: select it (hover shows J1, J2 and why); Delete removes it");
-    ui.label("• Ctrl+Z / Ctrl+Shift+Z: undo / redo a stroke");
-    ui.label("• middle-drag or two fingers: pan; wheel or pinch: zoom");
+    ui.label("- left-drag: draw a correction (the field bends as you draw)");
+    ui.label("- Launch mode or Shift+click: start a trajectory from the click");
+    ui.label("- click a sample: select it (hover shows J1, J2 and why); Delete removes it");
+    ui.label("- Ctrl+Z / Ctrl+Shift+Z: undo / redo a stroke");
+    ui.label("- middle-drag or two fingers: pan; wheel or pinch: zoom");
 }

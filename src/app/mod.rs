@@ -445,6 +445,12 @@ impl GpmdsApp {
         self.needs_fit |= changes.fit_view;
     }
 
+    /// Applies the model sliders now (as the panel does when they change); an invalid combination
+    /// shows the core's message and changes nothing.
+    pub fn apply_model_sliders(&mut self) {
+        self.apply_model(false);
+    }
+
     fn apply_model(&mut self, reselect: bool) {
         let settings = self.controls.model.settings(self.session.model().settings());
         let result = self.session.set_settings(settings, reselect);
@@ -621,7 +627,7 @@ impl GpmdsApp {
         let visible = self.view.visible(rect);
         let now = ui.input(|i| i.time);
         if response.clicked()
-            && let Some(p) = response.interact_pointer_pos()
+            && let Some(p) = response.interact_pointer_pos().or(response.hover_pos())
         {
             let shift = ui.input(|i| i.modifiers.shift);
             let w = convert::to_world(to_screen.inverse().transform_pos(p));
