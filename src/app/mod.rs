@@ -112,6 +112,7 @@ pub struct GpmdsApp {
     fit: Option<RunningFit>,
     fit_progress: Option<FitProgress>,
     bench: Option<Bench>,
+    pending_example: Option<usize>,
     accepted_at: Option<(usize, f64)>,
     gp_ms: f64,
     gp_update_ms: Option<f32>,
@@ -165,6 +166,7 @@ impl GpmdsApp {
             fit: None,
             fit_progress: None,
             bench: None,
+            pending_example: None,
             accepted_at: None,
             gp_ms: 0.0,
             gp_update_ms: None,
@@ -186,6 +188,12 @@ impl GpmdsApp {
     /// Runs the scripted drawing benchmark (see [`bench`]) from the next frame on.
     pub fn with_bench(mut self, on: bool) -> Self {
         self.bench = on.then(Bench::default);
+        self
+    }
+
+    /// Loads example `index` (see [`examples::NAMES`]) on the first frame, if `Some`.
+    pub fn with_example(mut self, index: Option<usize>) -> Self {
+        self.pending_example = index;
         self
     }
 
@@ -292,6 +300,9 @@ impl GpmdsApp {
         }
         self.gp_ms = 0.0;
         self.accepted_at = None;
+        if let Some(i) = self.pending_example.take() {
+            self.load_example(i);
+        }
         self.run_bench(cpu_ms);
         let status = self.status.clone();
         let info = PanelInfo {

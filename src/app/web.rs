@@ -67,7 +67,12 @@ async fn start_on_canvas(runner: &eframe::WebRunner, sink: StatusSink) -> Result
             eframe::WebOptions::default(),
             Box::new(move |cc| {
                 GpmdsApp::setup_context(&cc.egui_ctx);
-                Ok(Box::new(GpmdsApp::new().with_status_sink(sink).with_bench(bench_requested())))
+                Ok(Box::new(
+                    GpmdsApp::new()
+                        .with_status_sink(sink)
+                        .with_bench(bench_requested())
+                        .with_example(example_requested()),
+                ))
             }),
         )
         .await
@@ -79,6 +84,12 @@ fn bench_requested() -> bool {
     web_sys::window()
         .and_then(|w| w.location().search().ok())
         .is_some_and(|q| q.trim_start_matches('?').split('&').any(|kv| kv == "bench=draw"))
+}
+
+/// The example the URL asks for (`?example=N`, 0-based), if any.
+fn example_requested() -> Option<usize> {
+    let q = web_sys::window()?.location().search().ok()?;
+    q.trim_start_matches('?').split('&').find_map(|kv| kv.strip_prefix("example=")?.parse().ok())
 }
 
 /// `window.gpmdsStatus = () => JSON string`.

@@ -114,11 +114,14 @@ test('a left drag draws a stroke along its path', async () => {
   await page.mouse.move(b.x, b.y, { steps: 25 });
   await page.mouse.up();
   await page.waitForFunction((n) => JSON.parse(window.gpmdsStatus()).strokes > n, s0.strokes, { timeout: 20_000 });
+  await page.waitForTimeout(300);
   // Move away so the hover read-out is the only thing that changes near the pointer.
   await page.mouse.move(CANVAS.left + 40, CANVAS.top + 40);
   const s1 = await status();
   assert.ok(s1.collected >= s0.collected + 10, `collected ${s0.collected} -> ${s1.collected}`);
   assert.ok(s1.revision > s0.revision, `revision ${s0.revision} -> ${s1.revision}`);
+  assert.ok(s1.selected > s0.selected, `selected ${s0.selected} -> ${s1.selected}`);
+  assert.equal(s1.m, s1.selected);
   const afterImg = await screenshot('app-after-drag.png');
   let changed = 0;
   const n = 40;
@@ -128,6 +131,81 @@ test('a left drag draws a stroke along its path', async () => {
     if (colourDistance(pixel(before, x, y), pixel(afterImg, x, y)) > 40) changed++;
   }
   assert.ok(changed >= 0.8 * (n - 4), `only ${changed}/${n - 4} points along the drag changed colour`);
+});
+
+test('shift+click launches a trajectory', async () => {
+  const s0 = await status();
+  const p = { x: 420, y: 650 };
+  await page.mouse.move(CANVAS.left + 40, CANVAS.top + 40);
+  const before = await screenshot('app-before-launch.png');
+  await page.keyboard.down('Shift');
+  await page.mouse.move(p.x, p.y);
+  await page.mouse.down();
+  await page.mouse.up();
+  await page.keyboard.up('Shift');
+  await page.waitForFunction((n) => JSON.parse(window.gpmdsStatus()).trajectories > n, s0.trajectories, { timeout: 20_000 });
+  await page.mouse.move(CANVAS.left + 40, CANVAS.top + 40);
+  await page.waitForTimeout(1500);
+  const s1 = await status();
+  assert.equal(s1.strokes, s0.strokes, 'a click must not add a stroke');
+  const afterImg = await screenshot('app-after-launch.png');
+  // The trajectory starts at the click: pixels around it change.
+  let changed = 0;
+  for (let dy = -6; dy <= 6; dy += 2) {
+    for (let dx = -6; dx <= 6; dx += 2) {
+      if (colourDistance(pixel(before, p.x + dx, p.y + dy), pixel(afterImg, p.x + dx, p.y + dy)) > 40) changed++;
+    }
+  }
+  assert.ok(changed >= 5, `only ${changed} pixels changed around the launch point`);
+});
+
+test('examples load from the URL (?example=N) and render', async () => {
+  const ex = await context.newPage();
+  ex.on('pageerror', (err) => pageErrors.push(String(err)));
+  ex.on('console', (msg) => {
+    if (msg.type() === 'error') consoleErrors.push(msg.text());
+  });
+  for (const n of [0, 2, 3]) {
+    await ex.goto(`${server.url}?example=${n}`, { waitUntil: 'load' });
+    await ex.waitForFunction(
+      () => typeof window.gpmdsStatus === 'function' && JSON.parse(window.gpmdsStatus()).selected > 3,
+      null,
+      { timeout: 60_000 },
+    );
+    await ex.mouse.move(CANVAS.left + 40, CANVAS.top + 40);
+    await ex.waitForTimeout(400);
+    await ex.screenshot({ path: path.join(ARTIFACTS, `app-example-${n}.png`) });
+  }
+  await ex.close();
+});
+
+test('?bench=draw replays a drawing session and reports frame-time percentiles', async () => {
+  const bench = await context.newPage();
+  bench.on('console', (msg) => {
+    if (msg.type() === 'error') consoleErrors.push(msg.text());
+    if (msg.text().includes('bench=draw')) console.log(msg.text());
+  });
+  bench.on('pageerror', (err) => pageErrors.push(String(err)));
+  await bench.goto(`${server.url}?bench=draw`, { waitUntil: 'load' });
+  await bench.waitForFunction(
+    () => {
+      if (typeof window.gpmdsStatus !== 'function') return false;
+      const s = JSON.parse(window.gpmdsStatus());
+      return s.bench && s.bench.done;
+    },
+    null,
+    { timeout: 100_000, polling: 500 },
+  );
+  const s = JSON.parse(await bench.evaluate(() => window.gpmdsStatus()));
+  console.log(`bench: ${JSON.stringify(s.bench)}`);
+  await bench.screenshot({ path: path.join(ARTIFACTS, 'app-bench.png') });
+  await fs.writeFile(path.join(ARTIFACTS, 'bench.json'), JSON.stringify(s.bench, null, 2));
+  await bench.close();
+  assert.ok(s.bench.frames >= 200, `only ${s.bench.frames} measured frames`);
+  for (const k of ['p50', 'p95', 'max']) assert.equal(typeof s.bench[k], 'number', `${k} missing`);
+  assert.ok(s.bench.p50 <= s.bench.p95 && s.bench.p95 <= s.bench.max);
+  assert.ok(s.bench.selected >= 900, `only ${s.bench.selected} selected points before the measured stroke`);
+  assert.equal(s.last_error, null, `last_error: ${s.last_error}`);
 });
 
 test('no console errors or page errors', () => {
