@@ -72,7 +72,7 @@ pub fn all() -> Vec<Example> {
             base: BaseSettings { swirl_deg: 25.0, ..linear() },
             strokes: vec![
                 pen(1.0, lerp([-1.6, -0.6], [-0.7, -1.1])),
-                pen(1.2, |s| [1.4 - 0.3 * s, 1.2 - 0.9 * s + 0.2 * (6.0 * s).sin()]),
+                pen(1.2, |s| [1.4 - 0.3 * s, 0.8 - 0.9 * s + 0.2 * (6.0 * s).sin()]),
                 pen(1.0, lerp([-1.4, 1.2], [-0.4, 1.3])),
             ],
         },

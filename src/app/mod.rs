@@ -65,7 +65,7 @@ mod palette {
     pub const TEXT: Color32 = Color32::from_rgb(190, 196, 208);
     pub const RAW: Color32 = Color32::from_rgb(80, 220, 120);
     pub const SELECTED: Color32 = Color32::from_rgb(255, 70, 220);
-    pub const REJECTED: Color32 = Color32::from_rgb(150, 150, 160);
+    pub const REJECTED: Color32 = Color32::from_rgba_premultiplied(120, 120, 128, 170);
     pub const LINE: Color32 = Color32::from_rgba_premultiplied(190, 200, 215, 200);
     pub const ORIGINAL: Color32 = Color32::from_rgba_premultiplied(50, 95, 150, 150);
     pub const ATTRACTOR: Color32 = Color32::from_rgb(255, 82, 110);

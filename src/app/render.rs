@@ -25,7 +25,7 @@ const REZOOM: f64 = 1.6;
 /// Grid node spacing in screen points when idle.
 pub const FINE_NODE_PX: f64 = 5.0;
 /// Grid node spacing in screen points while a stroke is drawn.
-pub const COARSE_NODE_PX: f64 = 10.0;
+pub const COARSE_NODE_PX: f64 = 14.0;
 /// Most grid nodes per axis.
 const MAX_NODES: usize = 400;
 /// Most streamline points in one rebuild.
@@ -138,8 +138,12 @@ fn core_rect(r: &WorldRect) -> Option<Rect> {
     Rect::new(r.min, r.max).ok()
 }
 
-fn spacing_params(seed: [f64; 2]) -> Option<crate::field::ValidSpacingParams> {
-    SpacingParams { seeds: vec![seed], max_points: MAX_LINE_POINTS, ..SpacingParams::default() }.check().ok()
+/// Streamline settings; `coarse` takes longer arc-length steps (fewer points while drawing).
+fn spacing_params(seed: [f64; 2], coarse: bool) -> Option<crate::field::ValidSpacingParams> {
+    let step_ratio = if coarse { 0.4 } else { 0.25 };
+    SpacingParams { seeds: vec![seed], step_ratio, max_points: MAX_LINE_POINTS, ..SpacingParams::default() }
+        .check()
+        .ok()
 }
 
 impl RenderCache {
@@ -169,7 +173,7 @@ impl RenderCache {
             let d_sep = f64::from(key.spacing_px) / scale;
             let field = GridField { base: model.base(), grid: &grid };
             let seed = attractor_of(model.base()).map_or(visible_center(&visible), |a| [a[0] + d_sep, a[1]]);
-            let lines = match (core_rect(&domain), spacing_params(seed)) {
+            let lines = match (core_rect(&domain), spacing_params(seed, key.coarse)) {
                 (Some(r), Some(p)) => evenly_spaced_streamlines(&field, &r, d_sep, &p).unwrap_or_default(),
                 _ => Vec::new(),
             };
@@ -205,7 +209,7 @@ impl RenderCache {
             let domain = visible.expand(0.15);
             let d_sep = f64::from(spacing_px) / scale;
             let seed = attractor_of(base).map_or(visible_center(&visible), |a| [a[0] + d_sep, a[1]]);
-            let lines = match (core_rect(&domain), spacing_params(seed)) {
+            let lines = match (core_rect(&domain), spacing_params(seed, false)) {
                 (Some(r), Some(p)) => evenly_spaced_streamlines(base, &r, d_sep, &p).unwrap_or_default(),
                 _ => Vec::new(),
             };

@@ -41,7 +41,7 @@ pub fn paint(
     for rec in points.iter().skip(from).filter(|r| shown(r) && r.gp_index.is_none()) {
         let p = screen_of(to_screen, at(rec));
         if clip.contains(p) {
-            shapes.push(Shape::circle_filled(p, 1.8, style.rejected));
+            shapes.push(Shape::circle_filled(p, 1.5, style.rejected));
         }
     }
     for rec in points.iter().skip(from).filter(|r| r.gp_index.is_some()) {
