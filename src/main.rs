@@ -13,7 +13,7 @@ fn main() -> eframe::Result {
         Box::new(|cc| {
             gpmds::app::GpmdsApp::setup_context(&cc.egui_ctx);
             let bench = std::env::var("GPMDS_BENCH").is_ok_and(|v| v == "draw");
-            Ok(Box::new(gpmds::app::GpmdsApp::new().with_bench(bench)))
+            Ok(Box::new(gpmds::app::GpmdsApp::new().restore(cc.storage).with_bench(bench)))
         }),
     )
 }

@@ -221,3 +221,83 @@ fn zoom_about_the_pointer_keeps_the_world_point_under_it() {
     assert!((d_after / d_before - 2.0).abs() < 0.02, "distance {d_before} -> {d_after}");
     assert_eq!(app.strokes().len(), 1, "zooming must not draw");
 }
+
+/// Probe velocities of the current model at a few world points.
+fn probe(app: &GpmdsApp) -> Vec<Vec<f64>> {
+    [[0.4, 0.6], [-0.7, -0.2], [1.0, -0.8]].iter().map(|x| app.model().velocity(x)).collect()
+}
+
+#[test]
+fn loading_a_corrupt_session_changes_nothing_and_shows_an_error() {
+    let mut h = harness();
+    left_drag(&mut h, pos2(520.0, 220.0), pos2(860.0, 260.0), 25);
+    let before = (probe(h.state()), h.state().status().selected, h.state().strokes().len());
+    let good = h.state().session().to_json();
+    for (name, bytes) in [
+        ("broken.json", b"{\"format\": \"gpmds-session\", \"version\": 1".to_vec()),
+        ("tampered.json", good.replace("gpmds-session", "other").into_bytes()),
+        ("binary.json", vec![0xff, 0xfe, 0x00, 0x12]),
+        ("nonsense.mat", b"MATLAB 5.0 MAT-file, but then nothing".to_vec()),
+        ("empty.csv", Vec::new()),
+    ] {
+        h.state_mut().open_bytes(name, &bytes);
+        h.run_steps(2);
+        let app = h.state();
+        assert_eq!(
+            (probe(app), app.status().selected, app.strokes().len()),
+            before,
+            "{name} changed the state"
+        );
+        let message = app.data().error.clone().expect("an error message");
+        assert!(message.contains(name), "{message}");
+        // The message is on screen.
+        assert!(h.query_all_by_label_contains(name).count() >= 1, "{name}: no message on screen");
+    }
+}
+
+#[test]
+fn a_saved_session_loads_back_with_its_strokes_and_undo() {
+    let mut h = harness();
+    left_drag(&mut h, pos2(520.0, 220.0), pos2(860.0, 260.0), 25);
+    left_drag(&mut h, pos2(500.0, 600.0), pos2(800.0, 500.0), 25);
+    let saved = h.state().session().to_json();
+    let after_two = probe(h.state());
+    h.state_mut().undo();
+    h.run_steps(1);
+    let after_one = probe(h.state());
+
+    let mut fresh = harness();
+    fresh.state_mut().open_bytes("session.json", saved.as_bytes());
+    fresh.run_steps(2);
+    assert_eq!(probe(fresh.state()), after_two);
+    assert_eq!(fresh.state().strokes().len(), 2);
+    fresh.state_mut().undo();
+    fresh.run_steps(1);
+    assert_eq!(probe(fresh.state()), after_one);
+}
+
+#[test]
+fn loaded_demonstrations_feed_the_gp_frame_by_frame() {
+    let mut csv = String::from("demo,t,x,y\n");
+    for d in 0..2 {
+        for i in 0..120 {
+            let u = i as f64 / 119.0;
+            let (x, y) =
+                (-40.0 * (1.0 - u), (20.0 + 5.0 * d as f64) * (std::f64::consts::PI * u).sin() * (1.0 - u));
+            csv.push_str(&format!("{d},{},{x},{y}\n", 2.0 * u));
+        }
+    }
+    let mut h = harness();
+    h.state_mut().open_bytes("arcs.csv", csv.as_bytes());
+    h.run_steps(2);
+    assert!(h.state().data().loaded.is_some() && h.state().data().error.is_none());
+    h.get_by_label("Feed").click();
+    h.run_steps(3);
+    let early = h.state().status().collected;
+    h.run_steps(40);
+    let late = h.state().status().collected;
+    assert!(early > 0 && late > early, "collected {early} then {late}");
+    assert!(h.state().status().selected > 0);
+    h.run_steps(5);
+    assert!(h.state().data().metrics.is_some(), "metrics after feeding");
+}

@@ -35,7 +35,8 @@ use crate::demonstration::DemoParams;
 use crate::dynamics::{BaseDynamics, Dynamics as _, LinearDynamics};
 use crate::gp::{FitParams, HyperparameterFit};
 use crate::model::GpMds;
-use crate::session::Session;
+use crate::seds::SedsParams;
+use crate::session::{Operation, Session};
 use egui::emath::RectTransform;
 use egui::{Align2, Color32, FontId, Key, Modifiers, Pos2, Shape, Stroke, Ui};
 
@@ -47,6 +48,10 @@ use particles::{MAX_PARTICLES, Particles};
 use render::{FieldKey, GridField, LineStyle, RenderCache};
 use status::{FrameTimes, StatusReport};
 use trajectories::{MAX_TRAJECTORIES, Trajectory};
+
+use demos::{DemosAction, DemosState};
+use seds_job::{JobState, SedsJob};
+use share_io::FileInbox;
 
 pub use heatmap::HeatLayer;
 
@@ -126,6 +131,11 @@ pub struct GpmdsApp {
     to_screen: Option<RectTransform>,
     status: StatusReport,
     sink: Option<StatusSink>,
+    data: DemosState,
+    inbox: FileInbox,
+    seds: Option<SedsJob>,
+    metrics_rev: Option<u64>,
+    note: Option<String>,
 }
 
 impl Default for GpmdsApp {
@@ -180,6 +190,11 @@ impl GpmdsApp {
             to_screen: None,
             status: StatusReport::default(),
             sink: None,
+            data: DemosState::default(),
+            inbox: FileInbox::default(),
+            seds: None,
+            metrics_rev: None,
+            note: None,
         }
     }
 
@@ -295,6 +310,205 @@ impl GpmdsApp {
         self.last_error = None;
     }
 
+    /// Restores the session from the page's link (`#s1.…`) or else from storage; a bad link or stored
+    /// session shows a message and keeps the default session.
+    pub fn restore(mut self, storage: Option<&dyn eframe::Storage>) -> Self {
+        if let Some(found) = share_io::session_from_url().or_else(|| share_io::load_session(storage)) {
+            match found {
+                Ok(session) => self.replace_session(session),
+                Err(e) => self.report_error(format!("saved session not loaded: {e}")),
+            }
+        }
+        self
+    }
+
+    /// Opens a file's bytes: a session (`.json`) replaces the current one, a LASA `.mat` or a
+    /// `demo,t,x,y` CSV loads demonstrations. A bad file shows a message and changes nothing.
+    pub fn open_bytes(&mut self, name: &str, bytes: &[u8]) {
+        if name.to_ascii_lowercase().ends_with(".json") {
+            let parsed = std::str::from_utf8(bytes)
+                .map_err(|e| e.to_string())
+                .and_then(|text| Session::from_json(text).map_err(|e| e.to_string()));
+            match parsed {
+                Ok(session) => {
+                    self.replace_session(session);
+                    self.note = Some(format!("loaded {name}"));
+                }
+                Err(e) => self.report_error(format!("{name} not loaded: {e}")),
+            }
+        } else if self.data.load(name, bytes) {
+            self.metrics_rev = None;
+            self.needs_fit = true;
+            self.note = None;
+        } else {
+            self.last_error = self.data.error.clone();
+        }
+    }
+
+    /// The demonstrations panel state (loaded files, feeding, metrics, last data error).
+    pub fn data(&self) -> &DemosState {
+        &self.data
+    }
+
+    /// Replaces the session (a loaded file, a link or storage) and rebuilds the app's mirror of its
+    /// history; loaded strokes are drawn through their training positions.
+    pub fn replace_session(&mut self, session: Session) {
+        let (mut ops, mut strokes, mut points) = (Vec::new(), Vec::new(), 0);
+        for op in session.to_file().operations {
+            match op {
+                Operation::Stroke(pairs) => {
+                    points += pairs.len();
+                    let samples = pairs
+                        .iter()
+                        .filter_map(|p| Some(Sample { t: 0.0, x: [*p.x.first()?, *p.x.get(1)?] }))
+                        .collect();
+                    strokes.push(CapturedStroke { samples });
+                    ops.push(AppOp::Stroke);
+                }
+                Operation::DeletePoint(_) => ops.push(AppOp::Delete),
+                Operation::Clear => ops.push(AppOp::Clear { strokes: strokes.len(), points }),
+            }
+        }
+        self.ops = ops;
+        self.strokes = strokes;
+        self.redo_ops.clear();
+        self.redo_strokes.clear();
+        self.controls.model = ModelSliders::from_settings(session.model().settings());
+        self.session = session;
+        self.current = None;
+        self.trajectories.clear();
+        self.picked = None;
+        self.fit = None;
+        self.fit_progress = None;
+        self.metrics_rev = None;
+        self.needs_fit = true;
+        self.epoch += 1;
+        self.last_error = None;
+        self.data.error = None;
+    }
+
+    fn report_error(&mut self, message: String) {
+        self.data.error = Some(message.clone());
+        self.last_error = Some(message);
+    }
+
+    /// Mirrors history entries the session gained outside the canvas (fed demonstrations).
+    fn sync_history(&mut self) {
+        while self.ops.len() < self.session.history_depth().0 {
+            self.ops.push(AppOp::Stroke);
+            self.strokes.push(CapturedStroke::default());
+        }
+        self.redo_ops.clear();
+        self.redo_strokes.clear();
+    }
+
+    /// Files (picked or dropped), the feeder, the SEDS job and the demonstration metrics.
+    fn data_frame(&mut self, ctx: &egui::Context, action: DemosAction, session_action: SessionAction) {
+        self.inbox.collect_dropped(ctx);
+        for item in self.inbox.take() {
+            match item {
+                Ok(file) => self.open_bytes(&file.name, &file.bytes),
+                Err(e) => self.report_error(e),
+            }
+        }
+        if action.open {
+            self.inbox.open_picker(ctx);
+        }
+        let attractor = self.attractor().unwrap_or([0.0, 0.0]);
+        if action.learn_seds
+            && let Some(loaded) = &self.data.loaded
+        {
+            self.start_seds(SedsJob::from_demos(
+                loaded,
+                self.data.subsample,
+                attractor,
+                &SedsParams::default(),
+            ));
+        }
+        self.session_actions(session_action, attractor);
+        if self.data.feed_frame(&mut self.session) {
+            self.sync_history();
+            ctx.request_repaint();
+        }
+        self.step_seds(ctx);
+        let revision = self.session.model().revision() ^ (self.epoch << 32);
+        if self.data.loaded.is_some() && self.data.feeder.is_none() && self.metrics_rev != Some(revision) {
+            self.data.refresh_metrics(self.session.model());
+            self.metrics_rev = Some(revision);
+        }
+    }
+
+    fn session_actions(&mut self, action: SessionAction, attractor: [f64; 2]) {
+        if action.save {
+            match share_io::download("gpmds-session.json", self.session.to_json().as_bytes()) {
+                Ok(Some(path)) => self.note = Some(format!("saved {}", path.display())),
+                Ok(None) => self.note = Some("session downloaded".to_owned()),
+                Err(e) => self.report_error(format!("not saved: {e}")),
+            }
+        }
+        if action.share {
+            match share_io::session_to_url(&self.session) {
+                Ok(()) => self.note = Some("link to this session is now in the address bar".to_owned()),
+                Err(e) => self.report_error(format!("no link: {e}")),
+            }
+        }
+        if action.seds_from_strokes {
+            let pairs: Vec<_> = self
+                .session
+                .to_file()
+                .operations
+                .into_iter()
+                .filter_map(|op| match op {
+                    Operation::Stroke(pairs) => Some(pairs),
+                    _ => None,
+                })
+                .flatten()
+                .collect();
+            let job = seds_job::strokes_to_training_set(&pairs, &attractor)
+                .and_then(|set| SedsJob::start(&set, &SedsParams::default()));
+            self.start_seds(job);
+        }
+        if action.cancel_seds && self.seds.take().is_some() {
+            self.data.seds_status = Some("SEDS cancelled".to_owned());
+        }
+    }
+
+    fn start_seds(&mut self, job: crate::Result<SedsJob>) {
+        match job {
+            Ok(job) => {
+                self.seds = Some(job);
+                self.data.seds_status = Some("SEDS: fitting the mixture".to_owned());
+            }
+            Err(e) => self.report_error(format!("SEDS not started: {e}")),
+        }
+    }
+
+    fn step_seds(&mut self, ctx: &egui::Context) {
+        let Some(job) = self.seds.as_mut() else { return };
+        match job.step(5) {
+            JobState::Running { iteration, loss } => {
+                self.data.seds_status = Some(format!("SEDS: iteration {iteration}, loss {loss:.4}"));
+                ctx.request_repaint();
+            }
+            JobState::Done(base) => {
+                self.seds = None;
+                match self.session.set_base(base) {
+                    Ok(()) => {
+                        self.epoch += 1;
+                        self.data.seds_status = Some(
+                            "SEDS learned: the flow follows the demonstrations; draw corrections".to_owned(),
+                        );
+                    }
+                    Err(e) => self.report_error(format!("SEDS result not applied: {e}")),
+                }
+            }
+            JobState::Failed(message) => {
+                self.seds = None;
+                self.report_error(format!("SEDS failed: {message}"));
+            }
+        }
+    }
+
     /// One frame of UI into `ui`. `cpu_usage` is the previous frame's CPU time in seconds (eframe's
     /// `frame.info().cpu_usage`), `None` when unknown.
     pub fn show(&mut self, ui: &mut Ui, cpu_usage: Option<f32>) {
@@ -315,16 +529,26 @@ impl GpmdsApp {
             examples: &examples::NAMES,
             fit: self.fit_progress,
         };
-        let changes = egui::Panel::left("controls")
+        let seds_running = self.seds.is_some();
+        let note = self.note.clone();
+        let (changes, data_action, session_action) = egui::Panel::left("controls")
             .resizable(false)
             .exact_size(290.0)
             .show(ui, |ui| {
                 egui::ScrollArea::vertical()
-                    .show(ui, |ui| controls::panel(ui, &mut self.controls, info))
+                    .show(ui, |ui| {
+                        let changes = controls::panel(ui, &mut self.controls, info);
+                        ui.separator();
+                        let data = demos::demos_panel(ui, &mut self.data);
+                        ui.separator();
+                        let session = session_section(ui, seds_running, note.as_deref());
+                        (changes, data, session)
+                    })
                     .inner
             })
             .inner;
         self.apply(changes);
+        self.data_frame(&ui.ctx().clone(), data_action, session_action);
         self.step_fit();
         self.keyboard(ui);
         egui::CentralPanel::default().frame(egui::Frame::NONE.fill(palette::BACKGROUND)).show(ui, |ui| {
@@ -688,6 +912,9 @@ impl GpmdsApp {
             display.arrows.then(|| (4.0 * display.spacing_px / (0.25 * display.spacing_px)) as usize);
         let style = LineStyle { width: display.line_width, colour: palette::LINE, arrows };
         render::paint_streamlines(&painter, &data.lines, &to_screen, style);
+        if let Some(demos) = &self.data.loaded {
+            demos.paint(&painter, |w| screen_of(&to_screen, w));
+        }
         let streamlines = data.lines.len();
         let render_ms = data.build_ms;
         if display.particles {
@@ -792,6 +1019,9 @@ impl GpmdsApp {
         for s in self.strokes().iter().flat_map(|s| &s.samples) {
             b = b.union_point(s.x);
         }
+        if let Some((lo, hi)) = self.data.loaded.as_ref().map(|d| d.bounds()) {
+            b = b.union_point(lo).union_point(hi);
+        }
         b
     }
 
@@ -828,6 +1058,44 @@ impl eframe::App for GpmdsApp {
     fn ui(&mut self, ui: &mut Ui, frame: &mut eframe::Frame) {
         self.show(ui, frame.info().cpu_usage);
     }
+
+    fn save(&mut self, storage: &mut dyn eframe::Storage) {
+        share_io::save_session(storage, &self.session);
+    }
+}
+
+/// What the user asked for in [`session_section`].
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+struct SessionAction {
+    save: bool,
+    share: bool,
+    seds_from_strokes: bool,
+    cancel_seds: bool,
+}
+
+/// Save / share the session and learn the original dynamics from the drawn strokes (SEDS).
+fn session_section(ui: &mut Ui, seds_running: bool, note: Option<&str>) -> SessionAction {
+    let mut action = SessionAction::default();
+    ui.heading("Session");
+    ui.horizontal(|ui| {
+        action.save = ui
+            .button("Save")
+            .on_hover_text("Download the session as JSON (open it again, or drop it here)")
+            .clicked();
+        action.share =
+            ui.button("Share link").on_hover_text("Put the whole session into the page's URL").clicked();
+    });
+    ui.horizontal(|ui| {
+        action.seds_from_strokes = ui
+            .add_enabled(!seds_running, egui::Button::new("SEDS from strokes"))
+            .on_hover_text("Learn a globally stable base system from the strokes drawn so far")
+            .clicked();
+        action.cancel_seds = ui.add_enabled(seds_running, egui::Button::new("Cancel SEDS")).clicked();
+    });
+    if let Some(note) = note {
+        ui.label(note);
+    }
+    action
 }
 
 /// A raw demonstration: green line with a soft glow.

@@ -67,12 +67,11 @@ async fn start_on_canvas(runner: &eframe::WebRunner, sink: StatusSink) -> Result
             eframe::WebOptions::default(),
             Box::new(move |cc| {
                 GpmdsApp::setup_context(&cc.egui_ctx);
-                Ok(Box::new(
-                    GpmdsApp::new()
-                        .with_status_sink(sink)
-                        .with_bench(bench_requested())
-                        .with_example(example_requested()),
-                ))
+                let (bench, example) = (bench_requested(), example_requested());
+                let app = GpmdsApp::new().with_status_sink(sink);
+                // A scripted page (benchmark, example) starts from its own state, not the saved one.
+                let app = if bench || example.is_some() { app } else { app.restore(cc.storage) };
+                Ok(Box::new(app.with_bench(bench).with_example(example)))
             }),
         )
         .await
