@@ -136,6 +136,8 @@ pub struct GpmdsApp {
     seds: Option<SedsJob>,
     metrics_rev: Option<u64>,
     note: Option<String>,
+    saved_rev: Option<u64>,
+    persist: bool,
 }
 
 impl Default for GpmdsApp {
@@ -195,6 +197,8 @@ impl GpmdsApp {
             seds: None,
             metrics_rev: None,
             note: None,
+            saved_rev: None,
+            persist: true,
         }
     }
 
@@ -207,12 +211,14 @@ impl GpmdsApp {
     /// Runs the scripted drawing benchmark (see [`bench`]) from the next frame on.
     pub fn with_bench(mut self, on: bool) -> Self {
         self.bench = on.then(Bench::default);
+        self.persist &= !on;
         self
     }
 
     /// Loads example `index` (see [`examples::NAMES`]) on the first frame, if `Some`.
     pub fn with_example(mut self, index: Option<usize>) -> Self {
         self.pending_example = index;
+        self.persist &= index.is_none();
         self
     }
 
@@ -1059,8 +1065,19 @@ impl eframe::App for GpmdsApp {
         self.show(ui, frame.info().cpu_usage);
     }
 
+    /// Persists the session (as its share link) whenever it changed since the last save.
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
-        share_io::save_session(storage, &self.session);
+        let fingerprint = self.session.model().revision() ^ (self.epoch << 32);
+        // Scripted pages (benchmark, examples) never overwrite the user's saved session.
+        if self.persist && self.saved_rev != Some(fingerprint) {
+            share_io::save_session(storage, &self.session);
+            self.saved_rev = Some(fingerprint);
+        }
+    }
+
+    /// Checked every second; [`eframe::App::save`] writes only after a change.
+    fn auto_save_interval(&self) -> std::time::Duration {
+        std::time::Duration::from_secs(1)
     }
 }
 

@@ -208,6 +208,94 @@ test('?bench=draw replays a drawing session and reports frame-time percentiles',
   assert.equal(s.last_error, null, `last_error: ${s.last_error}`);
 });
 
+/** Dispatches a file drop of `text` named `name` onto the canvas (as a user dragging a file in). */
+async function dropFile(target, name, text) {
+  await target.evaluate(({ name, text }) => {
+    const dt = new DataTransfer();
+    dt.items.add(new File([text], name));
+    const canvas = document.getElementById('gpmds_canvas') ?? document.querySelector('canvas');
+    for (const type of ['dragenter', 'dragover', 'drop']) {
+      canvas.dispatchEvent(new DragEvent(type, { dataTransfer: dt, bubbles: true, cancelable: true }));
+    }
+  }, { name, text });
+}
+
+test('dropped files: a CSV of demonstrations loads, a corrupt session shows a message and changes nothing', async () => {
+  const s0 = await status();
+  const before = await screenshot('app-before-drop.png');
+  let csv = 'demo,t,x,y\n';
+  for (let d = 0; d < 2; d++) {
+    for (let i = 0; i < 120; i++) {
+      const u = i / 119;
+      csv += `${d},${2 * u},${-40 * (1 - u)},${(20 + 5 * d) * Math.sin(Math.PI * u) * (1 - u)}\n`;
+    }
+  }
+  await dropFile(page, 'arcs.csv', csv);
+  await page.waitForTimeout(1500);
+  const s1 = await status();
+  assert.equal(s1.last_error, null, `CSV drop: ${s1.last_error}`);
+  const withDemos = await screenshot('app-after-drop.png');
+  let changed = 0;
+  for (let y = CANVAS.top; y < CANVAS.bottom; y += 7) {
+    for (let x = CANVAS.left; x < CANVAS.right; x += 7) {
+      if (colourDistance(pixel(before, x, y), pixel(withDemos, x, y)) > 30) changed++;
+    }
+  }
+  assert.ok(changed > 10, `the demonstrations did not show (${changed} pixels changed)`);
+  await dropFile(page, 'broken.json', '{"format": "gpmds-session", "version": 1');
+  await page.waitForFunction(
+    () => (JSON.parse(window.gpmdsStatus()).last_error ?? '').includes('broken.json'),
+    null,
+    { timeout: 15_000 },
+  );
+  const s2 = await status();
+  assert.equal(s2.selected, s0.selected, 'a corrupt session changed the model');
+  assert.equal(s2.strokes, s0.strokes, 'a corrupt session changed the strokes');
+});
+
+test('the session survives a reload, its share link reproduces it elsewhere, a broken link is reported', async () => {
+  const s0 = await status();
+  assert.ok(s0.selected > 0, 'earlier tests should have drawn a stroke');
+  await page.waitForTimeout(2500); // the app saves (at most) once a second after a change
+  const link = await page.evaluate(() => Object.values(localStorage).find((v) => String(v).startsWith('s1.')));
+  assert.ok(link, 'no saved session in localStorage');
+  await page.reload({ waitUntil: 'load' });
+  await page.waitForFunction(
+    () => typeof window.gpmdsStatus === 'function' && JSON.parse(window.gpmdsStatus()).frames > 2,
+    null,
+    { timeout: 90_000 },
+  );
+  const s1 = await status();
+  assert.equal(s1.selected, s0.selected, `after reload: selected ${s0.selected} -> ${s1.selected}`);
+  assert.equal(s1.strokes, s0.strokes);
+  const browser = await chromium.launch({
+    executablePath: CHROMIUM,
+    headless: true,
+    args: ['--no-sandbox', '--disable-gpu', '--enable-unsafe-swiftshader', '--disable-dev-shm-usage'],
+  });
+  try {
+    const fresh = await (await browser.newContext({ viewport: VIEWPORT })).newPage();
+    fresh.on('pageerror', (err) => pageErrors.push(String(err)));
+    await fresh.goto(`${server.url}#${link}`, { waitUntil: 'load' });
+    await fresh.waitForFunction(
+      (n) => typeof window.gpmdsStatus === 'function' && JSON.parse(window.gpmdsStatus()).selected === n,
+      s0.selected,
+      { timeout: 60_000 },
+    );
+    await fresh.goto(`${server.url}?fresh#s1.this-is-not-a-session`, { waitUntil: 'load' });
+    await fresh.waitForFunction(
+      () => typeof window.gpmdsStatus === 'function' && JSON.parse(window.gpmdsStatus()).frames > 2,
+      null,
+      { timeout: 60_000 },
+    );
+    const bad = JSON.parse(await fresh.evaluate(() => window.gpmdsStatus()));
+    assert.ok((bad.last_error ?? '').includes('not loaded'), `broken link: last_error = ${bad.last_error}`);
+    assert.equal(bad.selected, 0);
+  } finally {
+    await browser.close();
+  }
+});
+
 test('no console errors or page errors', () => {
   assert.deepEqual(pageErrors, [], `page errors: ${pageErrors.join('\n')}`);
   assert.deepEqual(consoleErrors, [], `console errors: ${consoleErrors.join('\n')}`);
