@@ -301,3 +301,35 @@ fn loaded_demonstrations_feed_the_gp_frame_by_frame() {
     h.run_steps(5);
     assert!(h.state().data().metrics.is_some(), "metrics after feeding");
 }
+
+#[test]
+fn learn_seds_from_loaded_demonstrations_switches_the_base_across_frames() {
+    let mut csv = String::from("demo,t,x,y\n");
+    for d in 0..3 {
+        for i in 0..80 {
+            let u = i as f64 / 79.0;
+            let (x, y) =
+                (-40.0 * (1.0 - u), (15.0 + 5.0 * d as f64) * (std::f64::consts::PI * u).sin() * (1.0 - u));
+            csv.push_str(&format!("{d},{},{x},{y}\n", 2.0 * u));
+        }
+    }
+    let mut h = harness();
+    h.state_mut().open_bytes("arcs.csv", csv.as_bytes());
+    h.run_steps(2);
+    h.get_by_label("Learn SEDS").click();
+    h.run_steps(2);
+    assert!(h.state().data().seds_status.as_deref().is_some_and(|s| s.starts_with("SEDS")));
+    let mut frames = 0;
+    while !matches!(h.state().model().base(), gpmds::dynamics::BaseDynamics::Seds(_)) && frames < 400 {
+        h.step();
+        frames += 1;
+    }
+    assert!(frames > 1, "SEDS should take several frames, took {frames}");
+    assert!(
+        matches!(h.state().model().base(), gpmds::dynamics::BaseDynamics::Seds(_)),
+        "no SEDS after {frames} frames"
+    );
+    // The learned flow follows the demonstrations: at the arcs' start it points towards +x.
+    let v = h.state().model().base().velocity(&[-0.8, 0.1]);
+    assert!(v[0] > 0.0, "{v:?}");
+}
