@@ -222,6 +222,20 @@ fn zoom_about_the_pointer_keeps_the_world_point_under_it() {
     assert_eq!(app.strokes().len(), 1, "zooming must not draw");
 }
 
+/// `demos` arcs in "mm" ending at the origin, `n` samples each, as `demo,t,x,y` CSV text.
+fn arcs_csv(demos: usize, n: usize, lift: f64) -> String {
+    let mut csv = String::from("demo,t,x,y\n");
+    for d in 0..demos {
+        for i in 0..n {
+            let u = i as f64 / (n - 1) as f64;
+            let (x, y) =
+                (-40.0 * (1.0 - u), (lift + 5.0 * d as f64) * (std::f64::consts::PI * u).sin() * (1.0 - u));
+            csv.push_str(&format!("{d},{},{x},{y}\n", 2.0 * u));
+        }
+    }
+    csv
+}
+
 /// Probe velocities of the current model at a few world points.
 fn probe(app: &GpmdsApp) -> Vec<Vec<f64>> {
     [[0.4, 0.6], [-0.7, -0.2], [1.0, -0.8]].iter().map(|x| app.model().velocity(x)).collect()
@@ -278,15 +292,7 @@ fn a_saved_session_loads_back_with_its_strokes_and_undo() {
 
 #[test]
 fn loaded_demonstrations_feed_the_gp_frame_by_frame() {
-    let mut csv = String::from("demo,t,x,y\n");
-    for d in 0..2 {
-        for i in 0..120 {
-            let u = i as f64 / 119.0;
-            let (x, y) =
-                (-40.0 * (1.0 - u), (20.0 + 5.0 * d as f64) * (std::f64::consts::PI * u).sin() * (1.0 - u));
-            csv.push_str(&format!("{d},{},{x},{y}\n", 2.0 * u));
-        }
-    }
+    let csv = arcs_csv(2, 120, 20.0);
     let mut h = harness();
     h.state_mut().open_bytes("arcs.csv", csv.as_bytes());
     h.run_steps(2);
@@ -304,15 +310,7 @@ fn loaded_demonstrations_feed_the_gp_frame_by_frame() {
 
 #[test]
 fn learn_seds_from_loaded_demonstrations_switches_the_base_across_frames() {
-    let mut csv = String::from("demo,t,x,y\n");
-    for d in 0..3 {
-        for i in 0..80 {
-            let u = i as f64 / 79.0;
-            let (x, y) =
-                (-40.0 * (1.0 - u), (15.0 + 5.0 * d as f64) * (std::f64::consts::PI * u).sin() * (1.0 - u));
-            csv.push_str(&format!("{d},{},{x},{y}\n", 2.0 * u));
-        }
-    }
+    let csv = arcs_csv(3, 80, 15.0);
     let mut h = harness();
     h.state_mut().open_bytes("arcs.csv", csv.as_bytes());
     h.run_steps(2);
