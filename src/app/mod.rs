@@ -393,6 +393,12 @@ impl GpmdsApp {
         self.data.error = None;
     }
 
+    /// Changes whenever what is shown may have changed: the model's revision plus the app's epoch
+    /// (bumped on session replacement, base or settings changes, undo/redo).
+    fn fingerprint(&self) -> u64 {
+        self.session.model().revision() + (self.epoch << 32)
+    }
+
     fn report_error(&mut self, message: String) {
         self.data.error = Some(message.clone());
         self.last_error = Some(message);
@@ -437,7 +443,7 @@ impl GpmdsApp {
             ctx.request_repaint();
         }
         self.step_seds(ctx);
-        let revision = self.session.model().revision() ^ (self.epoch << 32);
+        let revision = self.fingerprint();
         if self.data.loaded.is_some() && self.data.feeder.is_none() && self.metrics_rev != Some(revision) {
             self.data.refresh_metrics(self.session.model());
             self.metrics_rev = Some(revision);
@@ -1039,7 +1045,7 @@ impl GpmdsApp {
             selected: counts.selected,
             rejected: counts.rejected,
             strokes: self.strokes().len(),
-            revision: self.session.model().revision() + (self.epoch << 32),
+            revision: self.fingerprint(),
             streamlines: self.status.streamlines,
             render_rebuilds: self.cache.rebuilds(),
             frame_cpu_ms_p50: self.times.percentile(0.5),
@@ -1067,7 +1073,7 @@ impl eframe::App for GpmdsApp {
 
     /// Persists the session (as its share link) whenever it changed since the last save.
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
-        let fingerprint = self.session.model().revision() ^ (self.epoch << 32);
+        let fingerprint = self.fingerprint();
         // Scripted pages (benchmark, examples) never overwrite the user's saved session.
         if self.persist && self.saved_rev != Some(fingerprint) {
             share_io::save_session(storage, &self.session);
