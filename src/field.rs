@@ -384,7 +384,7 @@ impl<D: Dynamics + ?Sized> Spacing<'_, D> {
                 let a = pts[k.saturating_sub(1)];
                 let b = pts[(k + 1).min(pts.len() - 1)];
                 let t = [b[0] - a[0], b[1] - a[1]];
-                let len = t[0].hypot(t[1]);
+                let len = norm(t);
                 if len <= 0.0 || !len.is_finite() {
                     continue;
                 }
@@ -414,7 +414,7 @@ impl<D: Dynamics + ?Sized> Tracer<'_, D> {
             return None;
         }
         let v = velocity(self.field, seed);
-        let speed = v[0].hypot(v[1]);
+        let speed = norm(v);
         if !(speed > self.params.min_speed && speed.is_finite()) || self.near_attractor(seed) {
             return None;
         }
@@ -439,7 +439,7 @@ impl<D: Dynamics + ?Sized> Tracer<'_, D> {
     fn near_attractor(&self, p: [f64; 2]) -> bool {
         let a = self.field.attractor();
         match a {
-            [ax, ay, ..] => (p[0] - ax).hypot(p[1] - ay) <= self.params.attractor_radius,
+            [ax, ay, ..] => dist2(p, [*ax, *ay]) <= self.params.attractor_radius.powi(2),
             _ => false,
         }
     }
@@ -447,7 +447,7 @@ impl<D: Dynamics + ?Sized> Tracer<'_, D> {
     /// `sign * f / |f|`, `None` if stagnant or not finite.
     fn direction(&self, p: [f64; 2], sign: f64) -> Option<([f64; 2], f64)> {
         let v = velocity(self.field, p);
-        let speed = v[0].hypot(v[1]);
+        let speed = norm(v);
         (speed > self.params.min_speed && speed.is_finite())
             .then(|| ([sign * v[0] / speed, sign * v[1] / speed], speed))
     }
@@ -483,7 +483,7 @@ impl<D: Dynamics + ?Sized> Tracer<'_, D> {
                 Some((_, sp)) => sp,
                 None => {
                     let v = velocity(self.field, q);
-                    v[0].hypot(v[1])
+                    norm(v)
                 }
             };
             if ds <= 0.0 || ds.is_nan() || !speed.is_finite() || !accept(q, s + sign * ds) {
@@ -547,12 +547,18 @@ fn check_planar<D: Dynamics + ?Sized>(field: &D) -> Result<()> {
     ensure_planar("field dimension (2-D only)", field)
 }
 
+/// `|v|` without `hypot`'s overflow guard (several times cheaper; a velocity beyond 1e154 gives
+/// infinity, which the tracer treats as "not finite" and stops).
+fn norm(v: [f64; 2]) -> f64 {
+    (v[0] * v[0] + v[1] * v[1]).sqrt()
+}
+
 fn dist2(a: [f64; 2], b: [f64; 2]) -> f64 {
     (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)
 }
 
 fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
-    dist2(a, b).sqrt()
+    norm([a[0] - b[0], a[1] - b[1]])
 }
 
 fn positive(what: &'static str, value: f64) -> Result<()> {

@@ -40,6 +40,40 @@ impl SquaredExponential {
     }
 }
 
+/// `out[k] = exp(scale (d0 + k h)^2)` for `k = 0..out.len()`: one factor of the separable kernel along a
+/// row of regularly spaced grid nodes (`scale` is [`SquaredExponential::exponent_scale`], `d0` the offset
+/// of the first node from the training point, `h` the node spacing).
+///
+/// Four `exp` calls in all instead of one per node: from the node `c` nearest the peak, outward both
+/// ways, `e_{k+1} = e_k r_k`, `r_{k+1} = r_k q` with `r_c = exp(scale (2 d_c h + h^2))` and
+/// `q = exp(2 scale h^2)` (backward the same with `-h`). Each step adds one rounding to `r` and one to
+/// `e`, so the relative error after `j` steps is about `j^2 / 2` ulp (5e-14 at `j = 30`). O(n).
+pub fn gaussian_line(scale: f64, d0: f64, h: f64, out: &mut [f64]) {
+    let n = out.len();
+    if n == 0 {
+        return;
+    }
+    let c = if h != 0.0 { (-d0 / h).round().clamp(0.0, (n - 1) as f64) as usize } else { 0 };
+    let dc = d0 + c as f64 * h;
+    let q = (2.0 * scale * h * h).exp();
+    out[c] = (scale * dc * dc).exp();
+    for (dir, range) in [(1.0, c + 1..n), (-1.0, 0..c)] {
+        let hd = dir * h;
+        let mut r = (scale * (2.0 * dc * hd + h * h)).exp();
+        let mut e = out[c];
+        let mut step = |slot: &mut f64| {
+            e *= r;
+            r *= q;
+            *slot = e;
+        };
+        if dir > 0.0 {
+            out[range].iter_mut().for_each(&mut step);
+        } else {
+            out[range].iter_mut().rev().for_each(&mut step);
+        }
+    }
+}
+
 /// Squared Euclidean distance. O(D).
 #[inline]
 pub fn sq_dist(a: &[f64], b: &[f64]) -> f64 {
@@ -49,6 +83,24 @@ pub fn sq_dist(a: &[f64], b: &[f64]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn gaussian_line_matches_direct_exponentials() {
+        let scale = SquaredExponential { length_scale: 0.15, signal_var: 1.0 }.exponent_scale();
+        // Peak inside, at either end, and outside the row; short and long rows.
+        for (d0, h, n) in
+            [(-0.79, 0.06, 27), (0.0, 0.06, 14), (-0.8, 0.06, 14), (0.2, 0.01, 80), (-3.0, 0.1, 1)]
+        {
+            let mut out = vec![f64::NAN; n];
+            gaussian_line(scale, d0, h, &mut out);
+            for (k, &e) in out.iter().enumerate() {
+                let d = d0 + k as f64 * h;
+                let want = (scale * d * d).exp();
+                assert!((e - want).abs() <= 1e-12 * want, "d0 {d0}, k {k}: {e} vs {want}");
+            }
+        }
+        gaussian_line(scale, 0.0, 0.1, &mut []);
+    }
 
     #[test]
     fn kernel_matches_its_definition_and_the_cutoff_bound() {

@@ -8,7 +8,7 @@
 
 use crate::demonstration::TrainingPair;
 
-use super::status::{BenchReport, FrameTimes};
+use super::status::{BenchParts, BenchReport, FrameTimes};
 
 /// Selected points to reach before the measured stroke.
 pub const TARGET_SELECTED: usize = 1000;
@@ -41,6 +41,7 @@ pub struct Bench {
     draw_frame: usize,
     times: FrameTimes,
     reflect: FrameTimes,
+    parts: [FrameTimes; 4],
     report: BenchReport,
     rng: u64,
 }
@@ -52,6 +53,7 @@ impl Default for Bench {
             draw_frame: 0,
             times: FrameTimes::with_capacity(DRAW_FRAMES + 8),
             reflect: FrameTimes::with_capacity(4096),
+            parts: std::array::from_fn(|_| FrameTimes::with_capacity(DRAW_FRAMES + 8)),
             report: BenchReport { phase: "fill", ..BenchReport::default() },
             rng: 0x2545_F491_4F6C_DD1D,
         }
@@ -130,7 +132,20 @@ impl Bench {
         }
     }
 
+    /// Records the wall time (ms) of one measured frame's parts: GP work, grid, streamlines and the
+    /// whole update (see [`BenchParts`]). Ignored outside the measured stroke.
+    pub fn record_parts(&mut self, gp: f64, grid: f64, lines: f64, update: f64) {
+        if self.report.phase == "draw" {
+            for (t, ms) in self.parts.iter_mut().zip([gp, grid, lines, update]) {
+                t.push(ms as f32);
+            }
+        }
+    }
+
     fn finish(&mut self) {
+        let q = |t: &FrameTimes| [t.percentile(0.5), t.percentile(0.95)];
+        let [gp, grid, lines, update] = &self.parts;
+        self.report.parts = BenchParts { gp: q(gp), grid: q(grid), lines: q(lines), update: q(update) };
         let r = &mut self.report;
         r.phase = "done";
         r.done = true;
@@ -142,14 +157,16 @@ impl Bench {
         r.reflect_frames = 0;
         log::info!(
             "gpmds bench=draw: {} frames with M ~ {}: frame CPU p50 {:?} ms, p95 {:?} ms, max {:?} ms; \
-             {} points accepted while drawing, accepted point -> field p95 {:?} ms (same frame)",
+             {} points accepted while drawing, accepted point -> field p95 {:?} ms (same frame); \
+             parts [p50, p95] ms: {:?}",
             r.frames,
             r.selected,
             r.p50,
             r.p95,
             r.max,
             r.accepted_while_drawing,
-            r.reflect_ms_p95
+            r.reflect_ms_p95,
+            r.parts
         );
     }
 

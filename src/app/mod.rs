@@ -45,7 +45,7 @@ use canvas::{CanvasInteraction, Sample, View, WorldRect, screen_of};
 use controls::{Changes, Controls, FitProgress, Mode, ModelSliders, PanelInfo, app_model_settings};
 use heatmap::HeatTexture;
 use particles::{MAX_PARTICLES, Particles};
-use render::{FieldKey, GridField, LineStyle, RenderCache};
+use render::{FieldKey, LineStyle, RenderCache};
 use status::{FrameTimes, StatusReport};
 use trajectories::{MAX_TRAJECTORIES, Trajectory};
 
@@ -124,6 +124,8 @@ pub struct GpmdsApp {
     pending_example: Option<usize>,
     accepted_at: Option<(usize, f64)>,
     gp_ms: f64,
+    /// This frame's render-data rebuild: (grid, streamlines) wall time in ms, zeros without one.
+    rebuild_ms: (f64, f64),
     gp_update_ms: Option<f32>,
     times: FrameTimes,
     frames: u64,
@@ -185,6 +187,7 @@ impl GpmdsApp {
             pending_example: None,
             accepted_at: None,
             gp_ms: 0.0,
+            rebuild_ms: (0.0, 0.0),
             gp_update_ms: None,
             times: FrameTimes::default(),
             frames: 0,
@@ -524,11 +527,13 @@ impl GpmdsApp {
     /// One frame of UI into `ui`. `cpu_usage` is the previous frame's CPU time in seconds (eframe's
     /// `frame.info().cpu_usage`), `None` when unknown.
     pub fn show(&mut self, ui: &mut Ui, cpu_usage: Option<f32>) {
+        let t_update = clock::now_ms();
         let cpu_ms = cpu_usage.map(|s| s * 1000.0);
         if let Some(ms) = cpu_ms {
             self.times.push(ms);
         }
         self.gp_ms = 0.0;
+        self.rebuild_ms = (0.0, 0.0);
         self.accepted_at = None;
         if let Some(i) = self.pending_example.take() {
             self.load_example(i);
@@ -578,6 +583,10 @@ impl GpmdsApp {
         }
         if self.gp_ms > 0.0 {
             self.gp_update_ms = Some(self.gp_ms as f32);
+        }
+        if let Some(b) = self.bench.as_mut() {
+            let (grid, lines) = self.rebuild_ms;
+            b.record_parts(self.gp_ms, grid, lines, clock::now_ms() - t_update);
         }
         self.frames += 1;
         self.publish();
@@ -914,7 +923,7 @@ impl GpmdsApp {
         }
         let stamp = self.cache.rebuilds();
         let Some(data) = self.cache.current() else { return };
-        let field = GridField { base: self.session.model().base(), grid: &data.grid };
+        let field = data.field(self.session.model().base());
         self.heat.paint(ui.ctx(), &painter, &data.grid, stamp, display.heat, &to_screen);
         if display.original_overlay {
             let style = LineStyle { width: 1.0, colour: palette::ORIGINAL, arrows: None };
@@ -929,6 +938,9 @@ impl GpmdsApp {
         }
         let streamlines = data.lines.len();
         let render_ms = data.build_ms;
+        if rebuilt {
+            self.rebuild_ms = (data.grid_ms, data.build_ms - data.grid_ms);
+        }
         if display.particles {
             let area = visible.expand(0.02);
             let count = (f64::from(display.particle_density) * MAX_PARTICLES as f64 * f64::from(rect.area())

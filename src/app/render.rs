@@ -14,7 +14,6 @@ use crate::dynamics::{BaseDynamics, Dynamics};
 use crate::field::{SpacingParams, Streamline, evenly_spaced_streamlines};
 use crate::geometry::Rect;
 use crate::model::{GpMds, ModulationGrid};
-use crate::modulation::{Theta2, apply_2d};
 use egui::emath::RectTransform;
 use egui::{Color32, Painter, Pos2, Shape, Stroke, Vec2};
 
@@ -26,6 +25,10 @@ const REZOOM: f64 = 1.6;
 pub const FINE_NODE_PX: f64 = 5.0;
 /// Grid node spacing in screen points while a stroke is drawn.
 pub const COARSE_NODE_PX: f64 = 14.0;
+/// Fraction of the view added on each side of the computed domain when idle, so small pans reuse it.
+const IDLE_MARGIN: f64 = 0.15;
+/// The same while a stroke is drawn: every accepted point rebuilds anyway, so only the view is computed.
+const DRAWING_MARGIN: f64 = 0.01;
 /// Most grid nodes per axis.
 const MAX_NODES: usize = 400;
 /// Most streamline points in one rebuild.
@@ -44,34 +47,72 @@ pub struct FieldKey {
     pub coarse: bool,
 }
 
-/// The reshaped field evaluated from a [`ModulationGrid`]: `xdot = (1 + kappa(x)) R(phi(x)) f(x)`
-/// with `(phi, kappa)` interpolated bilinearly; `M = I` outside the grid. O(1) per evaluation.
+/// The reshaped field evaluated from a [`ModulationGrid`]: `xdot = M(x) f(x)` with the exact original
+/// dynamics `f` and `M` interpolated bilinearly between grid nodes; `M = I` outside the grid. O(1) per
+/// evaluation, no trigonometry (the tracer calls it ~5 times per streamline point).
+///
+/// `M` is interpolated through its gain `g = (1 + kappa) (cos phi, sin phi)`, `M = [[g0, -g1], [g1, g0]]`
+/// (see [`modulation_gains`]); at the nodes this is exactly the model's `(1 + kappa) R(phi)`.
 #[derive(Debug, Clone, Copy)]
 pub struct GridField<'a> {
     /// Original dynamics `f`.
     pub base: &'a BaseDynamics,
     /// Effective modulation on the grid.
     pub grid: &'a ModulationGrid,
+    /// [`modulation_gains`] of `grid`, same node order.
+    pub gains: &'a [[f64; 2]],
+}
+
+/// Per-node gain `(1 + kappa) (cos phi, sin phi)` of `grid`'s modulation, row-major like its columns.
+/// O(nodes).
+pub fn modulation_gains(grid: &ModulationGrid) -> Vec<[f64; 2]> {
+    grid.phi
+        .iter()
+        .zip(&grid.kappa)
+        .map(|(&phi, &kappa)| {
+            let (s, c) = phi.sin_cos();
+            [(1.0 + kappa) * c, (1.0 + kappa) * s]
+        })
+        .collect()
+}
+
+/// Bilinear cell and weights of `x` on `g`'s nodes: `(k, fu, fv)` with `k` the lower-left node index;
+/// `None` outside the grid.
+fn cell(g: &ModulationGrid, x: [f64; 2]) -> Option<(usize, f64, f64)> {
+    let u = (x[0] - g.origin[0]) / g.step[0];
+    let v = (x[1] - g.origin[1]) / g.step[1];
+    if !(u >= 0.0 && v >= 0.0 && u <= (g.nx - 1) as f64 && v <= (g.ny - 1) as f64) {
+        return None;
+    }
+    let (i, j) = ((u as usize).min(g.nx.saturating_sub(2)), (v as usize).min(g.ny.saturating_sub(2)));
+    Some((j * g.nx + i, u - i as f64, v - j as f64))
 }
 
 impl GridField<'_> {
     /// Bilinear `(phi, kappa, influence)` at `x`; zeros outside the grid. O(1).
     pub fn theta(&self, x: [f64; 2]) -> [f64; 3] {
         let g = self.grid;
-        let u = (x[0] - g.origin[0]) / g.step[0];
-        let v = (x[1] - g.origin[1]) / g.step[1];
-        if !(u >= 0.0 && v >= 0.0 && u <= (g.nx - 1) as f64 && v <= (g.ny - 1) as f64) {
-            return [0.0; 3];
-        }
-        let (i, j) = ((u as usize).min(g.nx.saturating_sub(2)), (v as usize).min(g.ny.saturating_sub(2)));
-        let (fu, fv) = (u - i as f64, v - j as f64);
-        let at = |c: &[f64], ii: usize, jj: usize| c.get(jj * g.nx + ii).copied().unwrap_or(0.0);
+        let Some((k, fu, fv)) = cell(g, x) else { return [0.0; 3] };
+        let at = |c: &[f64], k: usize| c.get(k).copied().unwrap_or(0.0);
         let lerp = |c: &[f64]| {
-            let a = at(c, i, j) + fu * (at(c, i + 1, j) - at(c, i, j));
-            let b = at(c, i, j + 1) + fu * (at(c, i + 1, j + 1) - at(c, i, j + 1));
+            let a = at(c, k) + fu * (at(c, k + 1) - at(c, k));
+            let b = at(c, k + g.nx) + fu * (at(c, k + g.nx + 1) - at(c, k + g.nx));
             a + fv * (b - a)
         };
         [lerp(&g.phi), lerp(&g.kappa), lerp(&g.influence)]
+    }
+
+    /// Bilinear gain at `x`; `(1, 0)` (identity) outside the grid. O(1).
+    pub fn gain(&self, x: [f64; 2]) -> [f64; 2] {
+        let g = self.grid;
+        let Some((k, fu, fv)) = cell(g, x) else { return [1.0, 0.0] };
+        let at = |k: usize| self.gains.get(k).copied().unwrap_or([1.0, 0.0]);
+        let (a0, a1, b0, b1) = (at(k), at(k + 1), at(k + g.nx), at(k + g.nx + 1));
+        std::array::from_fn(|c| {
+            let a = a0[c] + fu * (a1[c] - a0[c]);
+            let b = b0[c] + fu * (b1[c] - b0[c]);
+            a + fv * (b - a)
+        })
     }
 }
 
@@ -88,9 +129,8 @@ impl Dynamics for GridField<'_> {
         let mut f = [0.0; 2];
         self.base.velocity_into(x, &mut f);
         let (Some(&x0), Some(&x1)) = (x.first(), x.get(1)) else { return };
-        let [phi, kappa, _] = self.theta([x0, x1]);
-        let v = apply_2d(Theta2 { phi, kappa }, f);
-        out[..2].copy_from_slice(&v);
+        let [c, s] = self.gain([x0, x1]);
+        out[..2].copy_from_slice(&[c * f[0] - s * f[1], s * f[0] + c * f[1]]);
     }
 }
 
@@ -102,16 +142,25 @@ pub struct FieldData {
     scale: f64,
     /// Effective modulation on the grid over `domain`.
     pub grid: ModulationGrid,
+    /// [`modulation_gains`] of `grid`.
+    pub gains: Vec<[f64; 2]>,
     /// Streamlines of the reshaped flow.
     pub lines: Vec<Streamline>,
-    /// Wall time of the last rebuild (ms).
+    /// Wall time of the last rebuild (ms): grid plus streamlines.
     pub build_ms: f64,
+    /// Wall time of the modulation grid in the last rebuild (ms).
+    pub grid_ms: f64,
 }
 
 impl FieldData {
     /// The key this data was built for.
     pub fn key(&self) -> FieldKey {
         self.key
+    }
+
+    /// The reshaped field on this data's grid over the original dynamics `base`.
+    pub fn field<'a>(&'a self, base: &'a BaseDynamics) -> GridField<'a> {
+        GridField { base, grid: &self.grid, gains: &self.gains }
     }
 }
 
@@ -156,7 +205,7 @@ impl RenderCache {
         self.fresh = is_stale;
         if is_stale {
             let t0 = super::clock::now_ms();
-            let domain = visible.expand(0.15);
+            let domain = visible.expand(if key.coarse { DRAWING_MARGIN } else { IDLE_MARGIN });
             let node_px = if key.coarse { COARSE_NODE_PX } else { FINE_NODE_PX };
             let step = node_px / scale;
             let [w, h] = domain.size();
@@ -170,8 +219,10 @@ impl RenderCache {
                     .modulation_grid(domain.min, st, nx, ny)
                     .unwrap_or_else(|_| zero_grid(domain.min, st, nx, ny))
             };
+            let gains = modulation_gains(&grid);
+            let grid_ms = super::clock::now_ms() - t0;
             let d_sep = f64::from(key.spacing_px) / scale;
-            let field = GridField { base: model.base(), grid: &grid };
+            let field = GridField { base: model.base(), grid: &grid, gains: &gains };
             let seed = attractor_of(model.base()).map_or(visible_center(&visible), |a| [a[0] + d_sep, a[1]]);
             let lines = match (core_rect(&domain), spacing_params(seed, key.coarse)) {
                 (Some(r), Some(p)) => evenly_spaced_streamlines(&field, &r, d_sep, &p).unwrap_or_default(),
@@ -179,7 +230,7 @@ impl RenderCache {
             };
             self.rebuilds += 1;
             let build_ms = super::clock::now_ms() - t0;
-            self.data = Some(FieldData { key, domain, scale, grid, lines, build_ms });
+            self.data = Some(FieldData { key, domain, scale, grid, gains, lines, build_ms, grid_ms });
         }
         // Just filled when it was stale.
         self.data.get_or_insert_with(|| FieldData {
@@ -187,8 +238,10 @@ impl RenderCache {
             domain: visible,
             scale,
             grid: zero_grid(visible.min, [1.0, 1.0], 2, 2),
+            gains: vec![[1.0, 0.0]; 4],
             lines: Vec::new(),
             build_ms: 0.0,
+            grid_ms: 0.0,
         })
     }
 
@@ -206,7 +259,7 @@ impl RenderCache {
             stale(*e == epoch && *s == spacing_px, dom, *sc, &visible, scale)
         });
         if is_stale {
-            let domain = visible.expand(0.15);
+            let domain = visible.expand(IDLE_MARGIN);
             let d_sep = f64::from(spacing_px) / scale;
             let seed = attractor_of(base).map_or(visible_center(&visible), |a| [a[0] + d_sep, a[1]]);
             let lines = match (core_rect(&domain), spacing_params(seed, false)) {
@@ -317,13 +370,39 @@ mod tests {
         let mut cache = RenderCache::default();
         let key = FieldKey { epoch: 0, revision: m.revision(), spacing_px: 30.0, coarse: false };
         let data = cache.get(key, &m, visible(), 200.0);
-        let field = GridField { base: m.base(), grid: &data.grid };
+        let field = data.field(m.base());
         for x in [[0.0, 0.6], [0.3, 0.55], [-1.5, -1.0]] {
             let (a, b) = (field.velocity(&x), m.velocity(&x));
             let err = (a[0] - b[0]).hypot(a[1] - b[1]);
             assert!(err < 0.05 * (1.0 + b[0].hypot(b[1])), "at {x:?}: grid {a:?} vs model {b:?}");
         }
         assert!(data.lines.len() > 10, "{}", data.lines.len());
+    }
+
+    #[test]
+    fn gains_reproduce_the_modulation_at_nodes_and_the_identity_outside() {
+        let mut m = model();
+        for k in 0..30 {
+            m.offer(&[-0.5 + 0.03 * f64::from(k), 0.6], &[0.2, 0.7]).unwrap();
+        }
+        let data = RenderCache::default()
+            .get(FieldKey { epoch: 0, revision: 1, spacing_px: 30.0, coarse: false }, &m, visible(), 200.0)
+            .clone();
+        let field = data.field(m.base());
+        let g = &data.grid;
+        let mut bent = 0;
+        for k in (0..g.nx * g.ny).step_by(7) {
+            let x =
+                [g.origin[0] + (k % g.nx) as f64 * g.step[0], g.origin[1] + (k / g.nx) as f64 * g.step[1]];
+            let theta = crate::modulation::Theta2 { phi: g.phi[k], kappa: g.kappa[k] };
+            let want = crate::modulation::apply_2d(theta, m.base().velocity(&x).try_into().unwrap());
+            let got = field.velocity(&x);
+            assert!((got[0] - want[0]).abs() + (got[1] - want[1]).abs() < 1e-12, "{got:?} vs {want:?}");
+            bent += usize::from(g.phi[k].abs() > 0.1);
+        }
+        assert!(bent > 0, "the strokes should rotate the field somewhere");
+        let far = [100.0, -50.0];
+        assert_eq!(field.velocity(&far), m.base().velocity(&far));
     }
 
     #[test]

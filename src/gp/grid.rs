@@ -2,6 +2,7 @@
 
 use super::GaussianProcess;
 use crate::error::{Error, Result, ensure_finite};
+use crate::kernel::gaussian_line;
 
 /// GP means on an `nx x ny` grid; grid node `(i, j)` sits at `origin + (i step[0], j step[1])`.
 #[derive(Debug, Clone, PartialEq)]
@@ -30,8 +31,9 @@ impl GaussianProcess {
     /// Means of all outputs and the influence on a grid (2-D inputs only).
     ///
     /// The kernel factorises, `k(x, x') = sigma_f^2 e_x(x_1 - x'_1) e_y(x_2 - x'_2)`, so each training
-    /// point adds `w_i e_y(j) e_x(i)` over the grid window within the cut-off radius: one exponential per
-    /// window row/column and a contiguous multiply-add per node. Cost O(M (w_x + w_y) + M w_x w_y (P + 1))
+    /// point adds `w_i e_y(j) e_x(i)` over the grid window within the cut-off radius: the factors along the
+    /// window's rows and columns by [`gaussian_line`] (a few exponentials per point, relative error below
+    /// 1e-13) and a contiguous multiply-add per node. Cost O(M (w_x + w_y) + M w_x w_y (P + 1))
     /// with `w = 2 r / step` the window width (only the disc of radius `r` is visited, ~pi/4 of the square); error bound as [`GaussianProcess::cutoff_error_bound`].
     pub fn grid_means(&self, origin: [f64; 2], step: [f64; 2], nx: usize, ny: usize) -> Result<GridMeans> {
         if self.input_dim != 2 {
@@ -90,14 +92,9 @@ fn for_each_disc_row(
     let GridSpec { origin, step, nx, ny } = *spec;
     let Some((i0, i1)) = window(x[0], origin[0], step[0], radius, nx) else { return };
     let Some((j0, j1)) = window(x[1], origin[1], step[1], radius, ny) else { return };
-    for (a, e) in ex[i0..=i1].iter_mut().enumerate() {
-        let dx = origin[0] + (i0 + a) as f64 * step[0] - x[0];
-        *e = (scale * dx * dx).exp();
-    }
-    for (b, e) in ey[j0..=j1].iter_mut().enumerate() {
-        let dy = origin[1] + (j0 + b) as f64 * step[1] - x[1];
-        *e = gp.kernel.signal_var * (scale * dy * dy).exp();
-    }
+    gaussian_line(scale, origin[0] + i0 as f64 * step[0] - x[0], step[0], &mut ex[i0..=i1]);
+    gaussian_line(scale, origin[1] + j0 as f64 * step[1] - x[1], step[1], &mut ey[j0..=j1]);
+    ey[j0..=j1].iter_mut().for_each(|e| *e *= gp.kernel.signal_var);
     for (j, &eyj) in ey.iter().enumerate().take(j1 + 1).skip(j0) {
         // Only the chord of the cut-off disc at this row: |dx| <= sqrt(r^2 - dy^2).
         let dy = origin[1] + j as f64 * step[1] - x[1];

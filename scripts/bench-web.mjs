@@ -1,0 +1,44 @@
+// Runs the app's scripted drawing benchmark (`?bench=draw`) in headless chromium against dist/
+// (build it first: `trunk build --release`) and prints each run's report as JSON.
+// Usage: node scripts/bench-web.mjs [runs]   (CHROMIUM_PATH overrides /usr/bin/chromium)
+import fs from 'node:fs/promises';
+import os from 'node:os';
+import path from 'node:path';
+import { fileURLToPath } from 'node:url';
+import { chromium } from 'playwright-core';
+import { serveDir } from '../tests/e2e/lib/server.mjs';
+
+const ROOT = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '..');
+const runs = Number(process.argv[2] ?? 1);
+const server = await serveDir(path.join(ROOT, 'dist'));
+const profile = await fs.mkdtemp(path.join(os.tmpdir(), 'gpmds-bench-'));
+const context = await chromium.launchPersistentContext(profile, {
+  executablePath: process.env.CHROMIUM_PATH ?? '/usr/bin/chromium',
+  headless: true,
+  viewport: { width: 1280, height: 800 },
+  deviceScaleFactor: 1,
+  args: ['--no-sandbox', '--disable-gpu', '--enable-unsafe-swiftshader', '--disable-dev-shm-usage'],
+});
+try {
+  for (let r = 0; r < runs; r++) {
+    const page = await context.newPage();
+    page.on('pageerror', (err) => console.error(`page error: ${err}`));
+    await page.goto(`${server.url}?bench=draw`, { waitUntil: 'load' });
+    await page.waitForFunction(
+      () => {
+        if (typeof window.gpmdsStatus !== 'function') return false;
+        const s = JSON.parse(window.gpmdsStatus());
+        return s.bench && s.bench.done;
+      },
+      null,
+      { timeout: 300_000, polling: 500 },
+    );
+    const s = JSON.parse(await page.evaluate(() => window.gpmdsStatus()));
+    console.log(JSON.stringify({ run: r + 1, load: os.loadavg()[0].toFixed(2), ...s.bench }));
+    await page.close();
+  }
+} finally {
+  await context.close();
+  await server.close();
+  await fs.rm(profile, { recursive: true, force: true });
+}
