@@ -11,7 +11,7 @@
 //! fine grid follows once the pen lifts (progressive refinement).
 
 use crate::dynamics::{BaseDynamics, Dynamics};
-use crate::field::{SpacingParams, Streamline, evenly_spaced_streamlines};
+use crate::field::{ChangedCells, SpacingParams, Streamline, evenly_spaced_streamlines, respace_streamlines};
 use crate::geometry::Rect;
 use crate::model::{GpMds, ModulationGrid};
 use egui::emath::RectTransform;
@@ -25,6 +25,13 @@ const REZOOM: f64 = 1.6;
 pub const FINE_NODE_PX: f64 = 5.0;
 /// Grid node spacing in screen points while a stroke is drawn.
 pub const COARSE_NODE_PX: f64 = 14.0;
+/// Largest change of a node's gain (either component; `1e-3` is about 0.06 degrees of rotation or
+/// 0.1 % of speed) that leaves the streamlines around it as they were traced. A kept line thus
+/// follows a field whose direction differs by at most about this many radians, and drifts from the
+/// exact line by at most about that times its length.
+pub const TRACE_TOLERANCE: f64 = 2e-3;
+/// Above this share of changed cells, a respace costs about as much as a rebuild: rebuild instead.
+const MAX_RESPACE_FRACTION: f64 = 0.5;
 /// Fraction of the view added on each side of the computed domain when idle, so small pans reuse it.
 const IDLE_MARGIN: f64 = 0.15;
 /// The same while a stroke is drawn: every accepted point rebuilds anyway, so only the view is computed.
@@ -150,6 +157,11 @@ pub struct FieldData {
     pub build_ms: f64,
     /// Wall time of the modulation grid in the last rebuild (ms).
     pub grid_ms: f64,
+    /// Gains the streamlines around each node were traced with (the reference for
+    /// [`TRACE_TOLERANCE`]): every kept line point's neighbouring nodes are within the tolerance of it.
+    traced_gains: Vec<[f64; 2]>,
+    /// Share of the separation cells retraced by the last update, `None` after a full rebuild.
+    pub respaced: Option<f32>,
 }
 
 impl FieldData {
@@ -177,6 +189,15 @@ fn stale(key_eq: bool, domain: &WorldRect, scale: f64, visible: &WorldRect, now:
     !(key_eq && domain.contains_rect(visible) && (scale / now).max(now / scale) < REZOOM)
 }
 
+/// The model's effective modulation on a grid; zeros (no modulation) when the model is empty or the
+/// grid is refused.
+fn model_grid(model: &GpMds, origin: [f64; 2], step: [f64; 2], nx: usize, ny: usize) -> ModulationGrid {
+    if model.is_empty() {
+        return zero_grid(origin, step, nx, ny);
+    }
+    model.modulation_grid(origin, step, nx, ny).unwrap_or_else(|_| zero_grid(origin, step, nx, ny))
+}
+
 /// A zero modulation grid (what an empty GP gives), for when the core grid is unavailable.
 fn zero_grid(origin: [f64; 2], step: [f64; 2], nx: usize, ny: usize) -> ModulationGrid {
     let n = nx * ny;
@@ -197,40 +218,27 @@ fn spacing_params(seed: [f64; 2], coarse: bool) -> Option<crate::field::ValidSpa
 
 impl RenderCache {
     /// Render data for `model` under `key`, covering `visible` at `scale` (points per world unit).
-    /// Rebuild cost: the modulation grid (see the module docs) plus O(area / (d_sep step)) O(1)
-    /// field evaluations; O(1) when fresh.
+    ///
+    /// When only the model's revision changed and the view still fits, the grid is recomputed and the
+    /// streamlines are *respaced*: only the cells where the field moved by more than
+    /// [`TRACE_TOLERANCE`] since their lines were traced are retraced
+    /// ([`crate::field::respace_streamlines`]); otherwise everything is rebuilt. Cost: the modulation
+    /// grid (see the module docs) plus O(area / (d_sep step)) O(1) field evaluations for a rebuild, that
+    /// work restricted to the changed cells for a respace; O(1) when fresh.
     pub fn get(&mut self, key: FieldKey, model: &GpMds, visible: WorldRect, scale: f64) -> &FieldData {
-        let is_stale =
-            self.data.as_ref().is_none_or(|d| stale(d.key == key, &d.domain, d.scale, &visible, scale));
-        self.fresh = is_stale;
-        if is_stale {
+        let fits = |d: &FieldData| !stale(true, &d.domain, d.scale, &visible, scale);
+        let (fresh, respace) = match &self.data {
+            Some(d) if fits(d) && d.key == key => (true, false),
+            Some(d) if fits(d) && FieldKey { revision: key.revision, ..d.key } == key => (false, true),
+            _ => (false, false),
+        };
+        self.fresh = !fresh;
+        if !fresh {
             let t0 = super::clock::now_ms();
-            let domain = visible.expand(if key.coarse { DRAWING_MARGIN } else { IDLE_MARGIN });
-            let node_px = if key.coarse { COARSE_NODE_PX } else { FINE_NODE_PX };
-            let step = node_px / scale;
-            let [w, h] = domain.size();
-            let nx = ((w / step).ceil() as usize + 1).clamp(2, MAX_NODES);
-            let ny = ((h / step).ceil() as usize + 1).clamp(2, MAX_NODES);
-            let st = [w / (nx - 1) as f64, h / (ny - 1) as f64];
-            let grid = if model.is_empty() {
-                zero_grid(domain.min, st, nx, ny)
-            } else {
-                model
-                    .modulation_grid(domain.min, st, nx, ny)
-                    .unwrap_or_else(|_| zero_grid(domain.min, st, nx, ny))
-            };
-            let gains = modulation_gains(&grid);
-            let grid_ms = super::clock::now_ms() - t0;
-            let d_sep = f64::from(key.spacing_px) / scale;
-            let field = GridField { base: model.base(), grid: &grid, gains: &gains };
-            let seed = attractor_of(model.base()).map_or(visible_center(&visible), |a| [a[0] + d_sep, a[1]]);
-            let lines = match (core_rect(&domain), spacing_params(seed, key.coarse)) {
-                (Some(r), Some(p)) => evenly_spaced_streamlines(&field, &r, d_sep, &p).unwrap_or_default(),
-                _ => Vec::new(),
-            };
+            if !(respace && self.respace(key, model, t0)) {
+                self.rebuild(key, model, visible, scale, t0);
+            }
             self.rebuilds += 1;
-            let build_ms = super::clock::now_ms() - t0;
-            self.data = Some(FieldData { key, domain, scale, grid, gains, lines, build_ms, grid_ms });
         }
         // Just filled when it was stale.
         self.data.get_or_insert_with(|| FieldData {
@@ -239,10 +247,87 @@ impl RenderCache {
             scale,
             grid: zero_grid(visible.min, [1.0, 1.0], 2, 2),
             gains: vec![[1.0, 0.0]; 4],
+            traced_gains: vec![[1.0, 0.0]; 4],
             lines: Vec::new(),
             build_ms: 0.0,
             grid_ms: 0.0,
+            respaced: None,
         })
+    }
+
+    /// Recomputes everything for the view.
+    fn rebuild(&mut self, key: FieldKey, model: &GpMds, visible: WorldRect, scale: f64, t0: f64) {
+        let domain = visible.expand(if key.coarse { DRAWING_MARGIN } else { IDLE_MARGIN });
+        let node_px = if key.coarse { COARSE_NODE_PX } else { FINE_NODE_PX };
+        let step = node_px / scale;
+        let [w, h] = domain.size();
+        let nx = ((w / step).ceil() as usize + 1).clamp(2, MAX_NODES);
+        let ny = ((h / step).ceil() as usize + 1).clamp(2, MAX_NODES);
+        let st = [w / (nx - 1) as f64, h / (ny - 1) as f64];
+        let grid = model_grid(model, domain.min, st, nx, ny);
+        let gains = modulation_gains(&grid);
+        let grid_ms = super::clock::now_ms() - t0;
+        let d_sep = f64::from(key.spacing_px) / scale;
+        let field = GridField { base: model.base(), grid: &grid, gains: &gains };
+        let seed = attractor_of(model.base()).map_or(visible_center(&visible), |a| [a[0] + d_sep, a[1]]);
+        let lines = match (core_rect(&domain), spacing_params(seed, key.coarse)) {
+            (Some(r), Some(p)) => evenly_spaced_streamlines(&field, &r, d_sep, &p).unwrap_or_default(),
+            _ => Vec::new(),
+        };
+        let build_ms = super::clock::now_ms() - t0;
+        let traced_gains = gains.clone();
+        self.data = Some(FieldData {
+            key,
+            domain,
+            scale,
+            grid,
+            gains,
+            traced_gains,
+            lines,
+            build_ms,
+            grid_ms,
+            respaced: None,
+        });
+    }
+
+    /// Brings the data up to `key`'s revision on the same grid, retracing only the changed cells.
+    /// Returns false (and changes nothing a rebuild would not replace) when a rebuild is due instead.
+    fn respace(&mut self, key: FieldKey, model: &GpMds, t0: f64) -> bool {
+        let Some(d) = self.data.as_mut() else { return false };
+        let (nx, ny, origin, step) = (d.grid.nx, d.grid.ny, d.grid.origin, d.grid.step);
+        let grid = model_grid(model, origin, step, nx, ny);
+        let gains = modulation_gains(&grid);
+        let grid_ms = super::clock::now_ms() - t0;
+        let d_sep = f64::from(key.spacing_px) / d.scale;
+        let (Some(rect), Some(params)) = (core_rect(&d.domain), spacing_params(origin, key.coarse)) else {
+            return false;
+        };
+        let Ok(mut changed) = ChangedCells::new(&rect, d_sep) else { return false };
+        let mut moved = Vec::new();
+        for (k, (g, t)) in gains.iter().zip(&d.traced_gains).enumerate() {
+            if (g[0] - t[0]).abs().max((g[1] - t[1]).abs()) > TRACE_TOLERANCE {
+                // Bilinear interpolation spreads a node's value over the cells one step around it.
+                let x = [origin[0] + (k % nx) as f64 * step[0], origin[1] + (k / nx) as f64 * step[1]];
+                changed.mark_box([x[0] - step[0], x[1] - step[1]], [x[0] + step[0], x[1] + step[1]]);
+                moved.push(k);
+            }
+        }
+        if changed.fraction() > MAX_RESPACE_FRACTION {
+            return false;
+        }
+        let field = GridField { base: model.base(), grid: &grid, gains: &gains };
+        let Ok(lines) = respace_streamlines(&field, &rect, d_sep, &params, &d.lines, &changed) else {
+            return false;
+        };
+        for k in moved {
+            if let (Some(t), Some(g)) = (d.traced_gains.get_mut(k), gains.get(k)) {
+                *t = *g;
+            }
+        }
+        d.respaced = Some(changed.fraction() as f32);
+        (d.key, d.grid, d.gains, d.lines, d.grid_ms) = (key, grid, gains, lines, grid_ms);
+        d.build_ms = super::clock::now_ms() - t0;
+        true
     }
 
     /// Refreshes the original dynamics' streamlines (keyed on `epoch` and the spacing; same staleness
@@ -403,6 +488,43 @@ mod tests {
         assert!(bent > 0, "the strokes should rotate the field somewhere");
         let far = [100.0, -50.0];
         assert_eq!(field.velocity(&far), m.base().velocity(&far));
+    }
+
+    #[test]
+    fn a_new_point_respaces_only_the_lines_near_it() {
+        let mut m = model();
+        for k in 0..30 {
+            m.offer(&[-1.2 + 0.03 * f64::from(k), -0.8], &[0.8, 0.0]).unwrap();
+        }
+        let key = FieldKey { epoch: 0, revision: m.revision(), spacing_px: 24.0, coarse: true };
+        let mut cache = RenderCache::default();
+        let before = cache.get(key, &m, visible(), 200.0).clone();
+        assert_eq!(before.respaced, None);
+        for k in 0..5 {
+            m.offer(&[0.8 + 0.03 * f64::from(k), 0.7], &[0.0, 0.9]).unwrap();
+        }
+        let after = cache.get(FieldKey { revision: m.revision(), ..key }, &m, visible(), 200.0).clone();
+        let share = after.respaced.expect("same view and settings: respaced, not rebuilt");
+        assert!(share > 0.0 && share < 0.3, "{share}");
+        let bits = |d: &FieldData, keep: &dyn Fn([f64; 2]) -> bool| -> std::collections::BTreeSet<[u64; 2]> {
+            let points = d.lines.iter().flat_map(|l| l.points.iter().copied());
+            points.filter(|p| keep(*p)).map(|p| [p[0].to_bits(), p[1].to_bits()]).collect()
+        };
+        let far = |p: [f64; 2]| (p[0] - 0.85).hypot(p[1] - 0.7) > 1.6;
+        assert_eq!(bits(&before, &far), bits(&after, &far), "lines far from the new points moved");
+        let near = |p: [f64; 2]| (p[0] - 0.85).hypot(p[1] - 0.7) < 0.2;
+        assert_ne!(bits(&before, &near), bits(&after, &near), "lines near the new points did not change");
+        // The respaced lines follow the new field where it changed.
+        let field = after.field(m.base());
+        for line in &after.lines {
+            for w in line.points.windows(2) {
+                let mid = [0.5 * (w[0][0] + w[1][0]), 0.5 * (w[0][1] + w[1][1])];
+                let v = field.velocity(&mid);
+                let t = [w[1][0] - w[0][0], w[1][1] - w[0][1]];
+                let cos = (t[0] * v[0] + t[1] * v[1]) / (t[0].hypot(t[1]) * v[0].hypot(v[1]));
+                assert!(cos > 0.95, "segment at {mid:?} crosses the field: cos {cos}");
+            }
+        }
     }
 
     #[test]

@@ -56,15 +56,8 @@ impl GaussianProcess {
                 allowed: "1 <= nx * ny <= 2^24",
             });
         }
-        let cols = self.cols();
         let spec = GridSpec { origin, step, nx, ny };
-        let columns = match cols {
-            2 => self.accumulate::<2>(&spec),
-            3 => self.accumulate::<3>(&spec),
-            4 => self.accumulate::<4>(&spec),
-            5 => self.accumulate::<5>(&spec),
-            _ => self.accumulate_columns(&spec),
-        };
+        let columns = self.accumulate_columns(&spec);
         Ok(GridMeans { nx, ny, origin, step, columns })
     }
 }
@@ -108,28 +101,9 @@ fn for_each_disc_row(
 }
 
 impl GaussianProcess {
-    /// Kernel for `N` columns: node values interleaved (`[f64; N]` per node) so each node's update reads
-    /// `e_x` once and does `N` multiply-adds in registers.
-    fn accumulate<const N: usize>(&self, spec: &GridSpec) -> Vec<Vec<f64>> {
-        let (nx, ny) = (spec.nx, spec.ny);
-        let mut acc = vec![[0.0f64; N]; nx * ny];
-        let (mut ex, mut ey) = (vec![0.0; nx], vec![0.0; ny]);
-        for (i, x) in self.inputs.chunks_exact(2).enumerate() {
-            let mut w = [0.0; N];
-            w.copy_from_slice(&self.weights[i * N..(i + 1) * N]);
-            for_each_disc_row(self, spec, x, &mut ex, &mut ey, |j, a0, a1, ex, eyj| {
-                let c = w.map(|wc| wc * eyj);
-                for (node, e) in acc[j * nx + a0..=j * nx + a1].iter_mut().zip(&ex[a0..=a1]) {
-                    for k in 0..N {
-                        node[k] += c[k] * e;
-                    }
-                }
-            });
-        }
-        (0..N).map(|k| acc.iter().map(|node| node[k]).collect()).collect()
-    }
-
-    /// Any number of columns, one column at a time.
+    /// Each column separately (column-major accumulators), so every window row is a contiguous
+    /// `axpy` per column, which vectorises (SSE2 natively, simd128 in the browser); an interleaved
+    /// node layout was no faster natively and 15 % slower in wasm.
     fn accumulate_columns(&self, spec: &GridSpec) -> Vec<Vec<f64>> {
         let cols = self.cols();
         let (nx, ny) = (spec.nx, spec.ny);

@@ -12,6 +12,9 @@ use crate::error::{Error, Result, ensure_finite};
 use crate::geometry::{Rect, ensure_planar};
 use crate::grid::Grid;
 
+mod respace;
+pub use respace::{ChangedCells, respace_streamlines};
+
 /// Velocities `f(x)` at the `nx * ny` nodes of a grid over `rect` (2-D fields only).
 /// Cost: `nx * ny` field evaluations, one allocation. Errors: [`Error::DimensionMismatch`] if
 /// `field.dim() != 2`, [`Error::TooFewPoints`] if `nx` or `ny < 2`.
@@ -226,52 +229,16 @@ pub fn evenly_spaced_streamlines<D: Dynamics + ?Sized>(
     d_sep: f64,
     params: &ValidSpacingParams,
 ) -> Result<Vec<Streamline>> {
-    check_planar(field)?;
-    positive("d_sep", d_sep)?;
+    let mut state = Spacing::new(field, rect, d_sep, params)?;
     let p = &params.0;
-    let ncx = (rect.width() / d_sep).ceil().max(1.0);
-    let ncy = (rect.height() / d_sep).ceil().max(1.0);
-    if ncx * ncy > MAX_CELLS as f64 {
-        return Err(Error::OutOfRange { what: "d_sep", value: d_sep, allowed: "at most MAX_CELLS cells" });
-    }
-    let (ncx, ncy) = (ncx as usize, ncy as usize);
-    let mut state = Spacing {
-        tracer: Tracer {
-            field,
-            rect,
-            params: StreamlineParams {
-                step: p.step_ratio * d_sep,
-                max_length: p.max_length_ratio * d_sep,
-                attractor_radius: p.attractor_ratio * d_sep,
-                min_speed: p.min_speed,
-            },
-        },
-        d_sep,
-        d_test: p.test_ratio * d_sep,
-        min_length: p.min_length_ratio * d_sep,
-        max_points: p.max_points,
-        ncx,
-        ncy,
-        cells: vec![Vec::new(); ncx * ncy],
-        touched: Vec::new(),
-        lines: Vec::new(),
-        total_points: 0,
-        queue: VecDeque::new(),
-    };
     let centre = [rect.center()];
     let seeds: &[[f64; 2]] = if p.seeds.is_empty() { &centre } else { &p.seeds };
     for &seed in seeds {
         state.try_seed(seed);
         state.drain_queue();
     }
-    for cj in 0..ncy {
-        for ci in 0..ncx {
-            let min = rect.min();
-            let c = [min[0] + (ci as f64 + 0.5) * d_sep, min[1] + (cj as f64 + 0.5) * d_sep];
-            let c = [c[0].min(rect.max()[0]), c[1].min(rect.max()[1])];
-            state.try_seed(c);
-            state.drain_queue();
-        }
+    for cell in 0..state.ncx * state.ncy {
+        state.try_cell_centre(cell);
     }
     Ok(state.lines)
 }
@@ -285,6 +252,58 @@ struct Entry {
     s: f64,
 }
 
+/// Binned entries: one singly linked list per cell, threaded through flat vectors (no allocation per
+/// cell). Push O(1) amortised; `truncate` drops the latest entries, O(dropped).
+#[derive(Debug, Clone)]
+struct Bins {
+    /// Latest entry of each cell, [`Bins::NONE`] if empty.
+    head: Vec<u32>,
+    entries: Vec<Entry>,
+    /// Per entry: the previous entry of its cell, and its cell.
+    links: Vec<(u32, u32)>,
+}
+
+impl Bins {
+    const NONE: u32 = u32::MAX;
+
+    fn new(cells: usize) -> Self {
+        Self { head: vec![Self::NONE; cells], entries: Vec::new(), links: Vec::new() }
+    }
+
+    fn len(&self) -> usize {
+        self.entries.len()
+    }
+
+    fn push(&mut self, cell: usize, e: Entry) {
+        let Some(head) = self.head.get_mut(cell) else { return };
+        self.links.push((*head, cell as u32));
+        *head = self.entries.len() as u32;
+        self.entries.push(e);
+    }
+
+    /// Removes the entries pushed after the first `len`, newest first.
+    fn truncate(&mut self, len: usize) {
+        while self.entries.len() > len {
+            self.entries.pop();
+            if let Some((prev, cell)) = self.links.pop()
+                && let Some(head) = self.head.get_mut(cell as usize)
+            {
+                *head = prev;
+            }
+        }
+    }
+
+    /// The entries of `cell`, newest first.
+    fn iter(&self, cell: usize) -> impl Iterator<Item = &Entry> {
+        let mut k = self.head.get(cell).copied().unwrap_or(Self::NONE);
+        std::iter::from_fn(move || {
+            let e = self.entries.get(k as usize)?;
+            k = self.links.get(k as usize).map_or(Self::NONE, |l| l.0);
+            Some(e)
+        })
+    }
+}
+
 struct Spacing<'a, D: ?Sized> {
     tracer: Tracer<'a, D>,
     d_sep: f64,
@@ -293,15 +312,66 @@ struct Spacing<'a, D: ?Sized> {
     max_points: usize,
     ncx: usize,
     ncy: usize,
-    cells: Vec<Vec<Entry>>,
-    /// Cells written by the line being grown, in order, to undo a dropped line.
-    touched: Vec<usize>,
+    bins: Bins,
     lines: Vec<Streamline>,
     total_points: usize,
     queue: VecDeque<usize>,
+    /// Lines `0..seed_limited` seed only from points in cells flagged here (see `respace`); empty: all.
+    seed_cells: Vec<bool>,
+    seed_limited: usize,
 }
 
-impl<D: Dynamics + ?Sized> Spacing<'_, D> {
+impl<'a, D: Dynamics + ?Sized> Spacing<'a, D> {
+    /// Empty state for `rect` at separation `d_sep`. Errors as [`evenly_spaced_streamlines`].
+    fn new(field: &'a D, rect: &'a Rect, d_sep: f64, params: &ValidSpacingParams) -> Result<Self> {
+        check_planar(field)?;
+        positive("d_sep", d_sep)?;
+        let p = &params.0;
+        let ncx = (rect.width() / d_sep).ceil().max(1.0);
+        let ncy = (rect.height() / d_sep).ceil().max(1.0);
+        if ncx * ncy > MAX_CELLS as f64 {
+            return Err(Error::OutOfRange {
+                what: "d_sep",
+                value: d_sep,
+                allowed: "at most MAX_CELLS cells",
+            });
+        }
+        let (ncx, ncy) = (ncx as usize, ncy as usize);
+        Ok(Spacing {
+            tracer: Tracer {
+                field,
+                rect,
+                params: StreamlineParams {
+                    step: p.step_ratio * d_sep,
+                    max_length: p.max_length_ratio * d_sep,
+                    attractor_radius: p.attractor_ratio * d_sep,
+                    min_speed: p.min_speed,
+                },
+            },
+            d_sep,
+            d_test: p.test_ratio * d_sep,
+            min_length: p.min_length_ratio * d_sep,
+            max_points: p.max_points,
+            ncx,
+            ncy,
+            bins: Bins::new(ncx * ncy),
+            lines: Vec::new(),
+            total_points: 0,
+            queue: VecDeque::new(),
+            seed_cells: Vec::new(),
+            seed_limited: 0,
+        })
+    }
+
+    /// Tries the centre of cell `cell` (row-major) as a seed, then drains the queue.
+    fn try_cell_centre(&mut self, cell: usize) {
+        let (ci, cj) = (cell % self.ncx, cell / self.ncx);
+        let (min, max) = (self.tracer.rect.min(), self.tracer.rect.max());
+        let c = [min[0] + (ci as f64 + 0.5) * self.d_sep, min[1] + (cj as f64 + 0.5) * self.d_sep];
+        self.try_seed([c[0].min(max[0]), c[1].min(max[1])]);
+        self.drain_queue();
+    }
+
     fn cell_of(&self, p: [f64; 2]) -> (usize, usize) {
         let min = self.tracer.rect.min();
         let ci = ((p[0] - min[0]) / self.d_sep).floor().clamp(0.0, (self.ncx - 1) as f64) as usize;
@@ -311,28 +381,32 @@ impl<D: Dynamics + ?Sized> Spacing<'_, D> {
 
     /// Whether some binned point within `d` of `p` is rejected by `conflicts`.
     fn any_near(&self, p: [f64; 2], d: f64, conflicts: impl Fn(&Entry) -> bool) -> bool {
+        self.first_near(p, d, conflicts).is_some()
+    }
+
+    /// The first binned point within `d` of `p` that `conflicts` rejects (3 x 3 cells).
+    fn first_near(&self, p: [f64; 2], d: f64, conflicts: impl Fn(&Entry) -> bool) -> Option<Entry> {
         let (ci, cj) = self.cell_of(p);
         let d2 = d * d;
         for j in cj.saturating_sub(1)..=(cj + 1).min(self.ncy - 1) {
             for i in ci.saturating_sub(1)..=(ci + 1).min(self.ncx - 1) {
-                let Some(cell) = self.cells.get(j * self.ncx + i) else {
-                    continue;
-                };
-                if cell.iter().any(|e| dist2(e.p, p) < d2 && conflicts(e)) {
-                    return true;
+                if let Some(e) = self.bins.iter(j * self.ncx + i).find(|e| dist2(e.p, p) < d2 && conflicts(e))
+                {
+                    return Some(*e);
                 }
             }
         }
-        false
+        None
+    }
+
+    fn cell_index(&self, p: [f64; 2]) -> usize {
+        let (ci, cj) = self.cell_of(p);
+        cj * self.ncx + ci
     }
 
     fn insert(&mut self, e: Entry) {
-        let (ci, cj) = self.cell_of(e.p);
-        let idx = cj * self.ncx + ci;
-        if let Some(cell) = self.cells.get_mut(idx) {
-            cell.push(e);
-            self.touched.push(idx);
-        }
+        let idx = self.cell_index(e.p);
+        self.bins.push(idx, e);
     }
 
     /// Grows a line from `seed` if it is a valid seed; queues it if kept.
@@ -344,7 +418,7 @@ impl<D: Dynamics + ?Sized> Spacing<'_, D> {
             return;
         }
         let id = self.lines.len() as u32;
-        self.touched.clear();
+        let mark = self.bins.len();
         let (d_test, window) = (self.d_test, 2.0 * self.d_test);
         // The closure needs `self` mutably (to insert) and immutably (to test), so it works on a
         // temporary that is put back afterwards.
@@ -363,15 +437,8 @@ impl<D: Dynamics + ?Sized> Spacing<'_, D> {
                 self.lines.push(line);
                 self.queue.push_back(id as usize);
             }
-            _ => {
-                for &idx in self.touched.iter().rev() {
-                    if let Some(cell) = self.cells.get_mut(idx) {
-                        cell.pop();
-                    }
-                }
-            }
+            _ => self.bins.truncate(mark),
         }
-        self.touched.clear();
     }
 
     fn drain_queue(&mut self) {
@@ -380,7 +447,11 @@ impl<D: Dynamics + ?Sized> Spacing<'_, D> {
                 continue;
             };
             let pts = line.points.clone();
+            let limited = l < self.seed_limited;
             for k in 0..pts.len() {
+                if limited && !self.seed_cells.get(self.cell_index(pts[k])).copied().unwrap_or(false) {
+                    continue;
+                }
                 let a = pts[k.saturating_sub(1)];
                 let b = pts[(k + 1).min(pts.len() - 1)];
                 let t = [b[0] - a[0], b[1] - a[1]];
