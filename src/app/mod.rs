@@ -114,6 +114,7 @@ pub struct GpmdsApp {
     current: Option<CapturedStroke>,
     cache: RenderCache,
     heat: HeatTexture,
+    point_sprite: training::DiscSprite,
     particles: Particles,
     trajectories: Vec<Trajectory>,
     launched: usize,
@@ -177,6 +178,7 @@ impl GpmdsApp {
             current: None,
             cache: RenderCache::default(),
             heat: HeatTexture::default(),
+            point_sprite: training::DiscSprite::default(),
             particles: Particles::default(),
             trajectories: Vec::new(),
             launched: 0,
@@ -958,7 +960,8 @@ impl GpmdsApp {
         }
         if display.points {
             let style = training::PointStyle { selected: palette::SELECTED, rejected: palette::REJECTED };
-            training::paint(&painter, self.session.points(), point_from, self.picked, &to_screen, style);
+            let sprite = self.point_sprite.id(ui.ctx());
+            training::paint(&painter, self.session.points(), point_from, self.picked, &to_screen, style, sprite);
         }
         let moving = trajectories::paint(&painter, &self.trajectories, &to_screen, now);
         if let Some(a) = self.attractor() {

@@ -2,7 +2,7 @@
 //! nearest one under the pointer, and the hover read-out of its J1 / J2 and the reason.
 
 use egui::emath::RectTransform;
-use egui::{Color32, FontId, Painter, Pos2, Rect, Shape, Stroke, vec2};
+use egui::{Color32, ColorImage, Context, FontId, Mesh, Painter, Pos2, Rect, Shape, Stroke, TextureHandle, TextureId, TextureOptions, pos2, vec2};
 
 use crate::session::PointRecord;
 
@@ -35,29 +35,70 @@ pub fn paint(
     picked: Option<usize>,
     to_screen: &RectTransform,
     style: PointStyle,
+    sprite: TextureId,
 ) {
-    let mut shapes = Vec::new();
+    // One textured quad per point (4 vertices) instead of a tessellated anti-aliased circle (~16-32
+    // vertices): thousands of points stay cheap to tessellate and upload every frame.
+    let mut mesh = Mesh::with_texture(sprite);
     let clip = painter.clip_rect().expand(4.0);
-    for rec in points.iter().skip(from).filter(|r| shown(r) && r.gp_index.is_none()) {
+    let uv = Rect::from_min_max(pos2(0.0, 0.0), pos2(1.0, 1.0));
+    let mut dot = |rec: &PointRecord, radius: f32, colour: Color32| {
         let p = screen_of(to_screen, at(rec));
         if clip.contains(p) {
-            shapes.push(Shape::circle_filled(p, 1.5, style.rejected));
+            mesh.add_rect_with_uv(Rect::from_center_size(p, vec2(2.0, 2.0) * (radius + 0.5)), uv, colour);
         }
+    };
+    for rec in points.iter().skip(from).filter(|r| shown(r) && r.gp_index.is_none()) {
+        dot(rec, 1.5, style.rejected);
     }
     for rec in points.iter().skip(from).filter(|r| r.gp_index.is_some()) {
-        let p = screen_of(to_screen, at(rec));
-        if clip.contains(p) {
-            shapes.push(Shape::circle_filled(p, 3.0, style.selected));
-        }
+        dot(rec, 3.0, style.selected);
     }
+    painter.add(Shape::mesh(mesh));
     if let Some(rec) = picked.and_then(|i| points.get(i)) {
         let p = screen_of(to_screen, at(rec));
-        shapes.push(Shape::circle_stroke(p, 7.0, Stroke::new(2.0, Color32::WHITE)));
+        painter.add(Shape::circle_stroke(p, 7.0, Stroke::new(2.0, Color32::WHITE)));
     }
-    painter.extend(shapes);
 }
 
-/// Index of the shown point nearest to screen position `p` within `radius` points. O(points).
+/// A white disc with an anti-aliased rim on a transparent square, the sprite [`paint`] draws points
+/// with (tinted by the vertex colour). Loaded once per context.
+#[derive(Default)]
+pub struct DiscSprite {
+    handle: Option<TextureHandle>,
+}
+
+impl DiscSprite {
+    /// Sprite side in texels; the disc's radius is half of it minus the one-texel rim.
+    const SIZE: usize = 32;
+
+    /// The texture, loaded on first use.
+    pub fn id(&mut self, ctx: &Context) -> TextureId {
+        self.handle
+            .get_or_insert_with(|| {
+                let r = Self::SIZE as f32 / 2.0;
+                let image = ColorImage::from_rgba_unmultiplied(
+                    [Self::SIZE, Self::SIZE],
+                    &(0..Self::SIZE * Self::SIZE)
+                        .flat_map(|k| {
+                            let (x, y) = ((k % Self::SIZE) as f32 + 0.5 - r, (k / Self::SIZE) as f32 + 0.5 - r);
+                            let coverage = (r - (x * x + y * y).sqrt()).clamp(0.0, 1.0);
+                            [255, 255, 255, (255.0 * coverage) as u8]
+                        })
+                        .collect::<Vec<u8>>(),
+                );
+                ctx.load_texture("gpmds-point", image, TextureOptions::LINEAR)
+            })
+            .id()
+    }
+}
+
+impl std::fmt::Debug for DiscSprite {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("DiscSprite").field("loaded", &self.handle.is_some()).finish()
+    }
+}
+
 pub fn nearest(
     points: &[PointRecord],
     from: usize,

@@ -274,6 +274,11 @@ impl Bins {
         self.entries.len()
     }
 
+    fn reserve(&mut self, additional: usize) {
+        self.entries.reserve(additional);
+        self.links.reserve(additional);
+    }
+
     fn push(&mut self, cell: usize, e: Entry) {
         let Some(head) = self.head.get_mut(cell) else { return };
         self.links.push((*head, cell as u32));
@@ -443,26 +448,23 @@ impl<'a, D: Dynamics + ?Sized> Spacing<'a, D> {
 
     fn drain_queue(&mut self) {
         while let Some(l) = self.queue.pop_front() {
-            let Some(line) = self.lines.get(l) else {
-                continue;
-            };
-            let pts = line.points.clone();
             let limited = l < self.seed_limited;
-            for k in 0..pts.len() {
-                if limited && !self.seed_cells.get(self.cell_index(pts[k])).copied().unwrap_or(false) {
+            let n = self.lines.get(l).map_or(0, Streamline::len);
+            for k in 0..n {
+                // Line `l` is not modified while its seeds are tried (only new lines are added).
+                let Some(pts) = self.lines.get(l).map(|line| &line.points) else { break };
+                let (a, p, b) = (pts[k.saturating_sub(1)], pts[k], pts[(k + 1).min(n - 1)]);
+                if limited && !self.seed_cells.get(self.cell_index(p)).copied().unwrap_or(false) {
                     continue;
                 }
-                let a = pts[k.saturating_sub(1)];
-                let b = pts[(k + 1).min(pts.len() - 1)];
                 let t = [b[0] - a[0], b[1] - a[1]];
                 let len = norm(t);
                 if len <= 0.0 || !len.is_finite() {
                     continue;
                 }
-                let n = [-t[1] / len, t[0] / len];
+                let nrm = [-t[1] / len, t[0] / len];
                 for side in [1.0, -1.0] {
-                    let p = pts[k];
-                    self.try_seed([p[0] + side * self.d_sep * n[0], p[1] + side * self.d_sep * n[1]]);
+                    self.try_seed([p[0] + side * self.d_sep * nrm[0], p[1] + side * self.d_sep * nrm[1]]);
                 }
             }
         }

@@ -197,6 +197,7 @@ impl<D: Dynamics + ?Sized> Spacing<'_, D> {
     /// through the flags' dilation (they always touch a flagged cell). O(old points).
     fn adopt_runs(&mut self, old: &[Streamline], flags: &[bool]) -> Vec<Cut> {
         let mut cuts = Vec::new();
+        self.bins.reserve(old.iter().map(Streamline::len).sum());
         for line in old {
             let inside: Vec<bool> =
                 line.points.iter().map(|p| flags.get(self.cell_index(*p)).copied().unwrap_or(true)).collect();
