@@ -2,6 +2,13 @@
 
 #[cfg(not(target_arch = "wasm32"))]
 fn main() -> eframe::Result {
+    let exit_after = match gpmds::app::exit_after::ExitAfter::from_env() {
+        Ok(exit) => exit,
+        Err(message) => {
+            eprintln!("gpmds: {message}");
+            std::process::exit(2);
+        }
+    };
     let options = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default().with_inner_size([1280.0, 800.0]).with_title("gpmds"),
         renderer: eframe::Renderer::Glow,
@@ -13,7 +20,8 @@ fn main() -> eframe::Result {
         Box::new(|cc| {
             gpmds::app::GpmdsApp::setup_context(&cc.egui_ctx);
             let bench = std::env::var("GPMDS_BENCH").is_ok_and(|v| v == "draw");
-            Ok(Box::new(gpmds::app::GpmdsApp::new().restore(cc.storage).with_bench(bench)))
+            let app = gpmds::app::GpmdsApp::new().restore(cc.storage).with_bench(bench);
+            Ok(Box::new(app.with_exit_after(exit_after)))
         }),
     )
 }

@@ -331,3 +331,31 @@ fn learn_seds_from_loaded_demonstrations_switches_the_base_across_frames() {
     let v = h.state().model().base().velocity(&[-0.8, 0.1]);
     assert!(v[0] > 0.0, "{v:?}");
 }
+
+#[test]
+fn a_scripted_run_closes_the_window_after_its_frames() {
+    let closes = |h: &Harness<'_, GpmdsApp>| {
+        h.output()
+            .viewport_output
+            .get(&egui::ViewportId::ROOT)
+            .is_some_and(|v| v.commands.contains(&egui::ViewportCommand::Close))
+    };
+    // Building the harness already runs a few frames; the count is well past them.
+    let exit = gpmds::app::exit_after::ExitAfter::parse("30").ok();
+    let mut h = Harness::builder()
+        .with_size(vec2(1200.0, 800.0))
+        .build_ui_state(|ui, app: &mut GpmdsApp| app.show(ui, None), GpmdsApp::new().with_exit_after(exit));
+    let mut closed_at = Vec::new();
+    for _ in 0..40 {
+        h.step();
+        if closes(&h) {
+            closed_at.push(h.state().status().frames);
+        }
+    }
+    assert_eq!(closed_at, [30], "Close is sent once, on frame 30");
+    assert!(h.state().status().streamlines > 0);
+
+    let mut plain = harness();
+    plain.run_steps(10);
+    assert!(!closes(&plain), "no Close without a scripted exit");
+}

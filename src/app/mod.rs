@@ -13,6 +13,7 @@ mod colormap;
 pub mod controls;
 mod convert;
 pub mod examples;
+pub mod exit_after;
 mod heatmap;
 mod help;
 mod legend;
@@ -50,6 +51,7 @@ use status::{FrameTimes, StatusReport};
 use trajectories::{MAX_TRAJECTORIES, Trajectory};
 
 use demos::{DemosAction, DemosState};
+use exit_after::ExitAfter;
 use seds_job::{JobState, SedsJob};
 use share_io::FileInbox;
 
@@ -121,6 +123,7 @@ pub struct GpmdsApp {
     fit: Option<RunningFit>,
     fit_progress: Option<FitProgress>,
     bench: Option<Bench>,
+    exit_after: Option<ExitAfter>,
     pending_example: Option<usize>,
     accepted_at: Option<(usize, f64)>,
     gp_ms: f64,
@@ -184,6 +187,7 @@ impl GpmdsApp {
             fit: None,
             fit_progress: None,
             bench: None,
+            exit_after: None,
             pending_example: None,
             accepted_at: None,
             gp_ms: 0.0,
@@ -215,6 +219,12 @@ impl GpmdsApp {
     pub fn with_bench(mut self, on: bool) -> Self {
         self.bench = on.then(Bench::default);
         self.persist &= !on;
+        self
+    }
+
+    /// Closes the window by itself once a scripted run is over, if `Some` (see [`exit_after`]).
+    pub fn with_exit_after(mut self, exit: Option<ExitAfter>) -> Self {
+        self.exit_after = exit;
         self
     }
 
@@ -590,6 +600,21 @@ impl GpmdsApp {
         }
         self.frames += 1;
         self.publish();
+        self.scripted_exit(ui.ctx());
+    }
+
+    /// Ends a scripted run ([`ExitAfter`]) once it is due: prints the final status on stderr and
+    /// asks the window to close. Until then keeps frames coming.
+    fn scripted_exit(&mut self, ctx: &egui::Context) {
+        let Some(exit) = self.exit_after else { return };
+        let bench_running = self.bench.as_ref().is_some_and(|b| !b.report().done);
+        if exit.due(self.frames, bench_running) {
+            self.exit_after = None;
+            eprintln!("{}", exit_after::status_line(&self.status));
+            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+        } else {
+            ctx.request_repaint();
+        }
     }
 
     fn run_bench(&mut self, cpu_ms: Option<f32>) {
