@@ -358,10 +358,11 @@ pub fn display_section(ui: &mut Ui, display: &mut DisplaySettings) -> bool {
         ui.checkbox(&mut display.points, "points");
     });
     ui.checkbox(&mut display.original_overlay, "original flow overlay");
-    ui.horizontal(|ui| {
-        ui.checkbox(&mut display.particles, "particles, density");
-        ui.add_enabled(display.particles, egui::Slider::new(&mut display.particle_density, 0.02..=1.0));
-    });
+    ui.checkbox(&mut display.particles, "particles");
+    ui.add_enabled(
+        display.particles,
+        egui::Slider::new(&mut display.particle_density, 0.02..=1.0).text("particle density"),
+    );
     *display != before
 }
 
