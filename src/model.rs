@@ -420,9 +420,16 @@ impl GpMds {
         nx: usize,
         ny: usize,
     ) -> Result<ModulationGrid> {
-        let GridMeans { columns, .. } = self.gp.grid_means(origin, step, nx, ny)?;
-        let [phi_raw, kappa_raw, influence] = <[Vec<f64>; 3]>::try_from(columns)
-            .map_err(|_| Error::DimensionMismatch { what: "grid columns", expected: 3, got: 0 })?;
+        self.modulation_from_means(&self.gp.grid_means(origin, step, nx, ny)?)
+    }
+
+    /// Effective modulation from this model's GP means on a grid (from [`GaussianProcess::grid_means`],
+    /// possibly kept current by [`GridMeans::add_rank_one`]): the stability guards applied per node.
+    /// Errors: [`Error::DimensionMismatch`] unless the means have the 2-D model's three columns. O(nx ny).
+    pub fn modulation_from_means(&self, means: &GridMeans) -> Result<ModulationGrid> {
+        let GridMeans { nx, ny, origin, step, .. } = *means;
+        let [phi_raw, kappa_raw, influence] = <[Vec<f64>; 3]>::try_from(means.columns.clone())
+            .map_err(|c| Error::DimensionMismatch { what: "grid columns", expected: 3, got: c.len() })?;
         let mut phi = phi_raw;
         let mut kappa = kappa_raw;
         let attractor = self.base.attractor();

@@ -17,6 +17,7 @@ pub mod exit_after;
 mod heatmap;
 mod help;
 mod legend;
+mod live_means;
 mod particles;
 pub mod render;
 pub mod status;
@@ -986,7 +987,15 @@ impl GpmdsApp {
         if display.points {
             let style = training::PointStyle { selected: palette::SELECTED, rejected: palette::REJECTED };
             let sprite = self.point_sprite.id(ui.ctx());
-            training::paint(&painter, self.session.points(), point_from, self.picked, &to_screen, style, sprite);
+            training::paint(
+                &painter,
+                self.session.points(),
+                point_from,
+                self.picked,
+                &to_screen,
+                style,
+                sprite,
+            );
         }
         let moving = trajectories::paint(&painter, &self.trajectories, &to_screen, now);
         if let Some(a) = self.attractor() {

@@ -14,6 +14,8 @@ use crate::dynamics::{BaseDynamics, Dynamics};
 use crate::field::{ChangedCells, SpacingParams, Streamline, evenly_spaced_streamlines, respace_streamlines};
 use crate::geometry::Rect;
 use crate::model::{GpMds, ModulationGrid};
+
+use super::live_means::LiveMeans;
 use egui::emath::RectTransform;
 use egui::{Color32, Painter, Pos2, Shape, Stroke, Vec2};
 
@@ -162,6 +164,8 @@ pub struct FieldData {
     traced_gains: Vec<[f64; 2]>,
     /// Share of the separation cells retraced by the last update, `None` after a full rebuild.
     pub respaced: Option<f32>,
+    /// The GP means behind `grid` (`None` for an empty model).
+    live: Option<LiveMeans>,
 }
 
 impl FieldData {
@@ -189,13 +193,28 @@ fn stale(key_eq: bool, domain: &WorldRect, scale: f64, visible: &WorldRect, now:
     !(key_eq && domain.contains_rect(visible) && (scale / now).max(now / scale) < REZOOM)
 }
 
-/// The model's effective modulation on a grid; zeros (no modulation) when the model is empty or the
+/// The model's effective modulation on a grid, from GP means kept in `live` (computed when `None`,
+/// else followed: see [`LiveMeans::follow`]); zeros (no modulation) when the model is empty or the
 /// grid is refused.
-fn model_grid(model: &GpMds, origin: [f64; 2], step: [f64; 2], nx: usize, ny: usize) -> ModulationGrid {
+fn model_grid(
+    model: &GpMds,
+    live: &mut Option<LiveMeans>,
+    origin: [f64; 2],
+    step: [f64; 2],
+    nx: usize,
+    ny: usize,
+) -> ModulationGrid {
     if model.is_empty() {
+        *live = None;
         return zero_grid(origin, step, nx, ny);
     }
-    model.modulation_grid(origin, step, nx, ny).unwrap_or_else(|_| zero_grid(origin, step, nx, ny))
+    let followed = live.as_mut().and_then(|l| l.follow(model.gp()));
+    if followed.is_none() {
+        *live = LiveMeans::compute(model.gp(), origin, step, nx, ny);
+    }
+    live.as_ref()
+        .and_then(|l| model.modulation_from_means(l.means()).ok())
+        .unwrap_or_else(|| zero_grid(origin, step, nx, ny))
 }
 
 /// A zero modulation grid (what an empty GP gives), for when the core grid is unavailable.
@@ -252,6 +271,7 @@ impl RenderCache {
             build_ms: 0.0,
             grid_ms: 0.0,
             respaced: None,
+            live: None,
         })
     }
 
@@ -264,7 +284,8 @@ impl RenderCache {
         let nx = ((w / step).ceil() as usize + 1).clamp(2, MAX_NODES);
         let ny = ((h / step).ceil() as usize + 1).clamp(2, MAX_NODES);
         let st = [w / (nx - 1) as f64, h / (ny - 1) as f64];
-        let grid = model_grid(model, domain.min, st, nx, ny);
+        let mut live = None;
+        let grid = model_grid(model, &mut live, domain.min, st, nx, ny);
         let gains = modulation_gains(&grid);
         let grid_ms = super::clock::now_ms() - t0;
         let d_sep = f64::from(key.spacing_px) / scale;
@@ -287,6 +308,7 @@ impl RenderCache {
             build_ms,
             grid_ms,
             respaced: None,
+            live,
         });
     }
 
@@ -295,7 +317,7 @@ impl RenderCache {
     fn respace(&mut self, key: FieldKey, model: &GpMds, t0: f64) -> bool {
         let Some(d) = self.data.as_mut() else { return false };
         let (nx, ny, origin, step) = (d.grid.nx, d.grid.ny, d.grid.origin, d.grid.step);
-        let grid = model_grid(model, origin, step, nx, ny);
+        let grid = model_grid(model, &mut d.live, origin, step, nx, ny);
         let gains = modulation_gains(&grid);
         let grid_ms = super::clock::now_ms() - t0;
         let d_sep = f64::from(key.spacing_px) / d.scale;

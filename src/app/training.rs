@@ -2,7 +2,10 @@
 //! nearest one under the pointer, and the hover read-out of its J1 / J2 and the reason.
 
 use egui::emath::RectTransform;
-use egui::{Color32, ColorImage, Context, FontId, Mesh, Painter, Pos2, Rect, Shape, Stroke, TextureHandle, TextureId, TextureOptions, pos2, vec2};
+use egui::{
+    Color32, ColorImage, Context, FontId, Mesh, Painter, Pos2, Rect, Shape, Stroke, TextureHandle, TextureId,
+    TextureOptions, pos2, vec2,
+};
 
 use crate::session::PointRecord;
 
@@ -81,7 +84,8 @@ impl DiscSprite {
                     [Self::SIZE, Self::SIZE],
                     &(0..Self::SIZE * Self::SIZE)
                         .flat_map(|k| {
-                            let (x, y) = ((k % Self::SIZE) as f32 + 0.5 - r, (k / Self::SIZE) as f32 + 0.5 - r);
+                            let (x, y) =
+                                ((k % Self::SIZE) as f32 + 0.5 - r, (k / Self::SIZE) as f32 + 0.5 - r);
                             let coverage = (r - (x * x + y * y).sqrt()).clamp(0.0, 1.0);
                             [255, 255, 255, (255.0 * coverage) as u8]
                         })

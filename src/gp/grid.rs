@@ -25,6 +25,40 @@ impl GridMeans {
     pub fn at(&self, c: usize, i: usize, j: usize) -> f64 {
         self.columns[c][j * self.nx + i]
     }
+
+    /// Applies a rank-one change of `gp`'s weights, `W += coeffs dir^T` (`coeffs` one value per training
+    /// point of `gp`, `dir` one per column), to means computed for `gp`'s inputs and kernel: every column
+    /// `c` gains `dir_c sum_i coeffs_i k(node, x_i)`. The sum is accumulated once, as a single column,
+    /// so this costs about `1 / (P + 1)` of [`GaussianProcess::grid_means`]: O(M w_x w_y + nodes (P + 1)).
+    /// Exact up to rounding and the cut-off (bound `eps sigma_f^2 sum_i |coeffs_i| max_c |dir_c|`).
+    /// Errors: [`Error::DimensionMismatch`] on lengths; nothing changes then.
+    pub fn add_rank_one(&mut self, gp: &GaussianProcess, coeffs: &[f64], dir: &[f64]) -> Result<()> {
+        if coeffs.len() != gp.len() || dir.len() != self.columns.len() || gp.input_dim != 2 {
+            return Err(Error::DimensionMismatch {
+                what: "rank-one grid update (coefficients per point, direction per column)",
+                expected: gp.len(),
+                got: coeffs.len(),
+            });
+        }
+        let spec = GridSpec { origin: self.origin, step: self.step, nx: self.nx, ny: self.ny };
+        let nx = self.nx;
+        let mut sum = vec![0.0; self.nx * self.ny];
+        let (mut ex, mut ey) = (vec![0.0; self.nx], vec![0.0; self.ny]);
+        for (x, &a) in gp.inputs.chunks_exact(2).zip(coeffs).filter(|(_, a)| **a != 0.0) {
+            for_each_disc_row(gp, &spec, x, &mut ex, &mut ey, |j, a0, a1, ex, eyj| {
+                let c = a * eyj;
+                for (out, e) in sum[j * nx + a0..=j * nx + a1].iter_mut().zip(&ex[a0..=a1]) {
+                    *out += c * e;
+                }
+            });
+        }
+        for (column, &d) in self.columns.iter_mut().zip(dir) {
+            for (out, s) in column.iter_mut().zip(&sum) {
+                *out += d * s;
+            }
+        }
+        Ok(())
+    }
 }
 
 impl GaussianProcess {

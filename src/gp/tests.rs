@@ -190,6 +190,33 @@ fn set_params_refactors_without_stale_state() {
 }
 
 #[test]
+fn a_rank_one_grid_update_matches_a_fresh_grid() {
+    let mut gp =
+        GaussianProcess::new(2, 2, GpParams { length_scale: 0.3, signal_std: 1.0, noise_std: 0.1 }).unwrap();
+    for k in 0..40 {
+        let t = f64::from(k) * 0.15;
+        gp.add_sample(&[t.cos() * 0.6, t.sin() * 0.5], &[t.sin(), 0.3 * t.cos()]).unwrap();
+    }
+    let (origin, step) = ([-1.0, -1.0], [2.0 / 31.0, 2.0 / 31.0]);
+    let mut grid = gp.grid_means(origin, step, 32, 32).unwrap();
+    let before = gp.weights().to_vec();
+    gp.add_sample(&[0.1, -0.2], &[0.7, -0.4]).unwrap();
+    // The weight change of an add is rank one: old rows move along -u w^T, the new row is w^T.
+    let cols = 3;
+    let w_new: Vec<f64> = gp.weights()[40 * cols..].to_vec();
+    let coeffs: Vec<f64> = (0..41)
+        .map(|i| if i < 40 { (gp.weights()[i * cols] - before[i * cols]) / w_new[0] } else { 1.0 })
+        .collect();
+    grid.add_rank_one(&gp, &coeffs, &w_new).unwrap();
+    let fresh = gp.grid_means(origin, step, 32, 32).unwrap();
+    let worst = (0..cols)
+        .flat_map(|c| grid.columns[c].iter().zip(&fresh.columns[c]).map(|(a, b)| (a - b).abs()))
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-9, "rank-one update off by {worst}");
+    assert!(grid.add_rank_one(&gp, &coeffs[..3], &w_new).is_err());
+}
+
+#[test]
 fn grid_means_match_point_predictions() {
     let mut gp =
         GaussianProcess::new(2, 2, GpParams { length_scale: 0.15, signal_std: 1.0, noise_std: 0.02 })
