@@ -437,7 +437,8 @@ impl GpMds {
             for i in 0..nx {
                 let k = j * nx + i;
                 let x = [origin[0] + i as f64 * step[0], origin[1] + j as f64 * step[1]];
-                let r = (x[0] - attractor[0]).hypot(x[1] - attractor[1]);
+                let (dx, dy) = (x[0] - attractor[0], x[1] - attractor[1]);
+                let r = (dx * dx + dy * dy).sqrt();
                 let mut theta = [phi[k], kappa[k]];
                 self.settings.guards.apply(&mut theta, r);
                 phi[k] = theta[0];

@@ -6,7 +6,7 @@
 //! drawn, almost every model change is one such add, and the grid follows at about a third of the cost
 //! of recomputing it. Anything else (removals, several adds, new hyperparameters) recomputes the grid.
 
-use crate::gp::{GaussianProcess, GpParams, GridMeans};
+use crate::gp::{GaussianProcess, GpParams, GridFactors, GridMeans};
 
 /// Rank-one updates in a row before the grid is recomputed from scratch, to bound the rounding and
 /// cut-off error that updates add up (each is bounded as in [`GridMeans::add_rank_one`]).
@@ -35,6 +35,8 @@ pub struct LiveMeans {
     params: GpParams,
     cutoff: f64,
     updates: usize,
+    /// Kernel factors of the points on this grid, reused by every rank-one update.
+    factors: GridFactors,
 }
 
 impl LiveMeans {
@@ -58,6 +60,7 @@ impl LiveMeans {
             params: gp.params(),
             cutoff: gp.cutoff(),
             updates: 0,
+            factors: GridFactors::default(),
         }
     }
 
@@ -83,7 +86,7 @@ impl LiveMeans {
         if grown_by_one && let Some(coeffs) = self.rank_one_coefficients(gp) {
             let cols = self.means.columns.len();
             let w = gp.weights().get(gp.weights().len() - cols..)?.to_vec();
-            if self.means.add_rank_one(gp, &coeffs, &w).is_ok() {
+            if self.means.add_rank_one_cached(&mut self.factors, gp, &coeffs, &w).is_ok() {
                 self.inputs.extend_from_slice(gp.input(gp.len() - 1));
                 self.weights.clear();
                 self.weights.extend_from_slice(gp.weights());
@@ -93,7 +96,10 @@ impl LiveMeans {
         }
         let m = &self.means;
         let means = gp.grid_means(m.origin, m.step, m.nx, m.ny).ok()?;
-        *self = Self::of(gp, means);
+        // The factors stay valid for the earlier samples only while the samples are extended.
+        let extended = gp.inputs().get(..old) == Some(self.inputs.as_slice());
+        let factors = if extended { std::mem::take(&mut self.factors) } else { GridFactors::default() };
+        *self = Self { factors, ..Self::of(gp, means) };
         Some(Followed::Recomputed)
     }
 

@@ -33,6 +33,19 @@ impl GridMeans {
     /// Exact up to rounding and the cut-off (bound `eps sigma_f^2 sum_i |coeffs_i| max_c |dir_c|`).
     /// Errors: [`Error::DimensionMismatch`] on lengths; nothing changes then.
     pub fn add_rank_one(&mut self, gp: &GaussianProcess, coeffs: &[f64], dir: &[f64]) -> Result<()> {
+        self.add_rank_one_cached(&mut GridFactors::default(), gp, coeffs, dir)
+    }
+
+    /// [`GridMeans::add_rank_one`] reading each point's kernel factors from `factors` (filled for the
+    /// points it lacks, and reset when it was made for another grid, kernel or cut-off), so repeated
+    /// updates on one grid skip the exponentials and window arithmetic: only multiply-adds remain.
+    pub fn add_rank_one_cached(
+        &mut self,
+        factors: &mut GridFactors,
+        gp: &GaussianProcess,
+        coeffs: &[f64],
+        dir: &[f64],
+    ) -> Result<()> {
         if coeffs.len() != gp.len() || dir.len() != self.columns.len() || gp.input_dim != 2 {
             return Err(Error::DimensionMismatch {
                 what: "rank-one grid update (coefficients per point, direction per column)",
@@ -41,16 +54,20 @@ impl GridMeans {
             });
         }
         let spec = GridSpec { origin: self.origin, step: self.step, nx: self.nx, ny: self.ny };
-        let nx = self.nx;
+        factors.fit(gp, &spec);
         let mut sum = vec![0.0; self.nx * self.ny];
-        let (mut ex, mut ey) = (vec![0.0; self.nx], vec![0.0; self.ny]);
-        for (x, &a) in gp.inputs.chunks_exact(2).zip(coeffs).filter(|(_, a)| **a != 0.0) {
-            for_each_disc_row(gp, &spec, x, &mut ex, &mut ey, |j, a0, a1, ex, eyj| {
-                let c = a * eyj;
-                for (out, e) in sum[j * nx + a0..=j * nx + a1].iter_mut().zip(&ex[a0..=a1]) {
-                    *out += c * e;
+        for (span, &a) in factors.spans.iter().zip(coeffs).filter(|(_, a)| **a != 0.0) {
+            for row in factors.rows.get(span.0..span.1).unwrap_or(&[]) {
+                let (node, ex, len) = (row.node as usize, row.ex as usize, row.len as usize);
+                let (Some(out), Some(ex)) = (sum.get_mut(node..node + len), factors.ex.get(ex..ex + len))
+                else {
+                    continue;
+                };
+                let c = a * row.ey;
+                for (o, e) in out.iter_mut().zip(ex) {
+                    *o += c * e;
                 }
-            });
+            }
         }
         for (column, &d) in self.columns.iter_mut().zip(dir) {
             for (out, s) in column.iter_mut().zip(&sum) {
@@ -58,6 +75,66 @@ impl GridMeans {
             }
         }
         Ok(())
+    }
+}
+
+/// The separable kernel factors of training points on one grid: per point its window rows, each with
+/// its node range inside the cut-off disc and `sigma_f^2 e_y`, and its row of `e_x`. Filled by
+/// [`GridMeans::add_rank_one_cached`]; memory O(M (nx + w)).
+#[derive(Debug, Clone, Default)]
+pub struct GridFactors {
+    /// Grid, kernel and cut-off the factors were made for.
+    made_for: Option<([f64; 2], [f64; 2], usize, usize, f64, f64, f64)>,
+    /// Per point: its rows in `rows`.
+    spans: Vec<(usize, usize)>,
+    rows: Vec<FactorRow>,
+    ex: Vec<f64>,
+}
+
+/// One window row of a point: nodes `node..node + len` (flat index) take `ey * ex[ex..ex + len]`.
+#[derive(Debug, Clone, Copy)]
+struct FactorRow {
+    node: u32,
+    ex: u32,
+    len: u32,
+    ey: f64,
+}
+
+impl GridFactors {
+    /// Makes the factors cover all of `gp`'s points on `spec` (reset first if made for something else).
+    fn fit(&mut self, gp: &GaussianProcess, spec: &GridSpec) {
+        let key = Some((
+            spec.origin,
+            spec.step,
+            spec.nx,
+            spec.ny,
+            gp.kernel.length_scale,
+            gp.kernel.signal_var,
+            gp.cutoff,
+        ));
+        if self.made_for != key || self.spans.len() > gp.len() {
+            *self = Self { made_for: key, ..Self::default() };
+        }
+        let (mut ex, mut ey) = (vec![0.0; spec.nx], vec![0.0; spec.ny]);
+        for x in gp.inputs.chunks_exact(2).skip(self.spans.len()) {
+            let start = self.rows.len();
+            let base = self.ex.len();
+            let mut stored = false;
+            let (rows, store) = (&mut self.rows, &mut self.ex);
+            for_each_disc_row(gp, spec, x, &mut ex, &mut ey, |j, a0, a1, ex, eyj| {
+                // The point's e_x row (valid over its window) is stored once, at its first row.
+                if !std::mem::replace(&mut stored, true) {
+                    store.extend_from_slice(ex);
+                }
+                rows.push(FactorRow {
+                    node: (j * spec.nx + a0) as u32,
+                    ex: (base + a0) as u32,
+                    len: (a1 - a0 + 1) as u32,
+                    ey: eyj,
+                });
+            });
+            self.spans.push((start, self.rows.len()));
+        }
     }
 }
 

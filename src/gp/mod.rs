@@ -18,7 +18,7 @@ mod grid;
 mod likelihood;
 
 pub use fit::{FitParams, FitReport, HyperparameterFit};
-pub use grid::GridMeans;
+pub use grid::{GridFactors, GridMeans};
 
 use serde::{Deserialize, Serialize};
 

@@ -207,7 +207,10 @@ fn a_rank_one_grid_update_matches_a_fresh_grid() {
     let coeffs: Vec<f64> = (0..41)
         .map(|i| if i < 40 { (gp.weights()[i * cols] - before[i * cols]) / w_new[0] } else { 1.0 })
         .collect();
+    let mut cached = grid.clone();
     grid.add_rank_one(&gp, &coeffs, &w_new).unwrap();
+    cached.add_rank_one_cached(&mut GridFactors::default(), &gp, &coeffs, &w_new).unwrap();
+    assert_eq!(cached, grid, "the cached factors are the same numbers");
     let fresh = gp.grid_means(origin, step, 32, 32).unwrap();
     let worst = (0..cols)
         .flat_map(|c| grid.columns[c].iter().zip(&fresh.columns[c]).map(|(a, b)| (a - b).abs()))
