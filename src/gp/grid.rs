@@ -84,11 +84,22 @@ impl GridMeans {
 #[derive(Debug, Clone, Default)]
 pub struct GridFactors {
     /// Grid, kernel and cut-off the factors were made for.
-    made_for: Option<([f64; 2], [f64; 2], usize, usize, f64, f64, f64)>,
+    made_for: Option<FactorKey>,
     /// Per point: its rows in `rows`.
     spans: Vec<(usize, usize)>,
     rows: Vec<FactorRow>,
     ex: Vec<f64>,
+}
+
+/// What [`GridFactors`] depend on: the grid, the kernel's `(l, sigma_f^2)` and the cut-off.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct FactorKey {
+    origin: [f64; 2],
+    step: [f64; 2],
+    nx: usize,
+    ny: usize,
+    kernel: [f64; 2],
+    cutoff: f64,
 }
 
 /// One window row of a point: nodes `node..node + len` (flat index) take `ey * ex[ex..ex + len]`.
@@ -103,15 +114,14 @@ struct FactorRow {
 impl GridFactors {
     /// Makes the factors cover all of `gp`'s points on `spec` (reset first if made for something else).
     fn fit(&mut self, gp: &GaussianProcess, spec: &GridSpec) {
-        let key = Some((
-            spec.origin,
-            spec.step,
-            spec.nx,
-            spec.ny,
-            gp.kernel.length_scale,
-            gp.kernel.signal_var,
-            gp.cutoff,
-        ));
+        let key = Some(FactorKey {
+            origin: spec.origin,
+            step: spec.step,
+            nx: spec.nx,
+            ny: spec.ny,
+            kernel: [gp.kernel.length_scale, gp.kernel.signal_var],
+            cutoff: gp.cutoff,
+        });
         if self.made_for != key || self.spans.len() > gp.len() {
             *self = Self { made_for: key, ..Self::default() };
         }
