@@ -105,21 +105,117 @@ impl IncrementalCholesky {
         Ok(())
     }
 
-    /// Solves `L x = b` in place (forward substitution, one pass over `L`). O(n^2).
+    /// Solves `L_k x = b` in place for the leading `k x k` block, `k = min(b.len(), n)` (entries past
+    /// `k` are left alone): forward substitution `x_i = (b_i - dot(L[i][..i], x[..i])) / L_ii`, one pass
+    /// over `L`. O(k^2 / 2), no allocation.
+    ///
+    /// Rows are taken four at a time: their dot products with the solved part of `x` share the loads of
+    /// `x` and run as independent accumulator chains (four times the instruction-level parallelism of
+    /// one row, which is bound by the latency of its additions), while each row keeps exactly the
+    /// summation order of the four-accumulator `dot`, so the result is bitwise that of the plain
+    /// row-by-row loop.
     pub fn forward_solve(&self, b: &mut [f64]) {
-        for i in 0..self.n {
+        const R: usize = 4;
+        let n = self.n.min(b.len());
+        let mut i = 0;
+        while i + R <= n {
+            let rows: [&[f64]; R] = std::array::from_fn(|r| self.row(i + r));
+            // Chunks of four shared by all rows: those of row i (length i).
+            let c0 = 4 * (i / 4);
+            let mut acc = [[0.0f64; 4]; R];
+            for (c, x) in b[..c0].chunks_exact(4).enumerate() {
+                for (a, row) in acc.iter_mut().zip(&rows) {
+                    let p = &row[4 * c..4 * c + 4];
+                    for k in 0..4 {
+                        a[k] += p[k] * x[k];
+                    }
+                }
+            }
+            for (r, (a, row)) in acc.iter_mut().zip(&rows).enumerate() {
+                let len = i + r;
+                let c1 = 4 * (len / 4);
+                let mut c = c0;
+                while c < c1 {
+                    for k in 0..4 {
+                        a[k] += row[c + k] * b[c + k];
+                    }
+                    c += 4;
+                }
+                let mut tail = 0.0;
+                for j in c1..len {
+                    tail += row[j] * b[j];
+                }
+                b[len] = (b[len] - ((a[0] + a[1]) + (a[2] + a[3]) + tail)) / row[len];
+            }
+            i += R;
+        }
+        while i < n {
             let row = self.row(i);
-            let s = dot(&row[..i], &b[..i]);
-            b[i] = (b[i] - s) / row[i];
+            b[i] = (b[i] - dot(&row[..i], &b[..i])) / row[i];
+            i += 1;
         }
     }
 
-    /// Solves `L^T X = B` in place for `B` with `cols` columns stored row-major (`n * cols` entries).
+    /// Solves `L_k^T x = b` in place, where `L_k` is the leading `k x k` block of `L` and
+    /// `k = min(b.len(), n)` (entries of `b` past `k` are left alone). Since the leading block of a
+    /// Cholesky factor is the factor of the leading block of `K`, this solves with `K[..k, ..k]` too.
+    ///
+    /// Column-oriented back substitution, `x_i = b_i / L_ii` then `b[..i] -= x_i L[i][..i]` for
+    /// `i = k-1, ..., 0`. Rows are streamed in that order (the reverse of
+    /// [`IncrementalCholesky::forward_solve`], so a preceding forward solve leaves the first rows needed
+    /// here in cache) four at a time: each entry of `b[..i-3]` is loaded and stored once for four rows,
+    /// with the four subtractions in the same order as one row at a time, so the result is bitwise that
+    /// of the plain loop (and of each column of [`IncrementalCholesky::back_solve_multi`]).
+    /// O(k^2 / 2), no allocation.
+    pub fn back_solve(&self, b: &mut [f64]) {
+        let mut i = b.len().min(self.n);
+        while i >= 4 {
+            let rows = [self.row(i - 1), self.row(i - 2), self.row(i - 3), self.row(i - 4)];
+            let mut x = [0.0f64; 4];
+            for r in 0..4 {
+                let ir = i - 1 - r;
+                x[r] = b[ir] / rows[r][ir];
+                b[ir] = x[r];
+                for s in r + 1..4 {
+                    b[i - 1 - s] -= x[r] * rows[r][i - 1 - s];
+                }
+            }
+            let head = i - 4;
+            let [r0, r1, r2, r3] = rows.map(|row| &row[..head]);
+            for ((((h, a0), a1), a2), a3) in b[..head].iter_mut().zip(r0).zip(r1).zip(r2).zip(r3) {
+                let mut v = *h;
+                v -= x[0] * a0;
+                v -= x[1] * a1;
+                v -= x[2] * a2;
+                v -= x[3] * a3;
+                *h = v;
+            }
+            i -= 4;
+        }
+        while i > 0 {
+            i -= 1;
+            let row = self.row(i);
+            let (head, tail) = b.split_at_mut(i);
+            let xi = tail[0] / row[i];
+            tail[0] = xi;
+            for (h, l) in head.iter_mut().zip(&row[..i]) {
+                *h -= xi * l;
+            }
+        }
+    }
+
+    /// Solves `L_k^T X = B` in place for `B` with `cols` columns stored row-major, where `L_k` is the
+    /// leading `k x k` block of `L` and `k = min(b.len() / cols, n)` (rows of `B` past `k` are left
+    /// alone).
     ///
     /// Column-oriented back substitution: row `i` of `L` is streamed from memory once and used for one
-    /// contiguous axpy per column (columns are transposed into scratch for that, O(n cols)). O(n^2 cols).
+    /// contiguous axpy per column (columns are transposed into scratch for that, O(k cols)); each column
+    /// gets exactly the operations of [`IncrementalCholesky::back_solve`]. O(k^2 cols / 2).
     pub fn back_solve_multi(&self, b: &mut [f64], cols: usize) {
-        let n = self.n;
+        if cols == 0 {
+            return;
+        }
+        let n = (b.len() / cols).min(self.n);
         let mut columns: Vec<Vec<f64>> =
             (0..cols).map(|c| (0..n).map(|i| b[i * cols + c]).collect()).collect();
         for i in (0..n).rev() {
@@ -258,6 +354,64 @@ mod tests {
             }
         }
         out
+    }
+
+    #[test]
+    fn blocked_forward_solve_is_bitwise_the_row_by_row_substitution() {
+        for n in 0..23 {
+            let seed: Vec<f64> = (0..7).map(|i| (i as f64 * 1.7).sin()).collect();
+            let chol = IncrementalCholesky::from_dense(n, &spd(n, &seed)).unwrap();
+            let rhs: Vec<f64> = (0..n).map(|i| (i as f64 * 0.9).cos()).collect();
+            let mut plain = rhs.clone();
+            for i in 0..n {
+                let row = chol.row(i);
+                plain[i] = (plain[i] - dot(&row[..i], &plain[..i])) / row[i];
+            }
+            let mut paired = rhs;
+            chol.forward_solve(&mut paired);
+            assert_eq!(paired, plain, "n = {n}");
+        }
+    }
+
+    #[test]
+    fn blocked_back_solve_is_bitwise_the_plain_loop_and_one_column_of_back_solve_multi() {
+        for n in 0..23 {
+            let seed: Vec<f64> = (0..5).map(|i| (i as f64 * 2.3).cos()).collect();
+            let chol = IncrementalCholesky::from_dense(n, &spd(n, &seed)).unwrap();
+            let b: Vec<f64> = (0..3 * n).map(|i| (i as f64 * 0.41).sin()).collect();
+            let mut multi = b.clone();
+            chol.back_solve_multi(&mut multi, 3);
+            for c in 0..3 {
+                let col: Vec<f64> = (0..n).map(|i| b[i * 3 + c]).collect();
+                let mut plain = col.clone();
+                for i in (0..n).rev() {
+                    let row = chol.row(i);
+                    plain[i] /= row[i];
+                    for j in 0..i {
+                        plain[j] -= plain[i] * row[j];
+                    }
+                }
+                let mut blocked = col;
+                chol.back_solve(&mut blocked);
+                assert_eq!(blocked, plain, "n = {n}");
+                assert_eq!(blocked, (0..n).map(|i| multi[i * 3 + c]).collect::<Vec<_>>(), "n = {n}");
+            }
+        }
+        // A leading block: only the first k entries are solved, with L[..k, ..k].
+        let (n, k) = (13, 6);
+        let chol = IncrementalCholesky::from_dense(n, &spd(n, &[0.3, -0.7, 0.2])).unwrap();
+        let b: Vec<f64> = (0..n).map(|i| (i as f64 * 0.41).sin()).collect();
+        let mut lead = b.clone();
+        chol.back_solve(&mut lead[..k]);
+        let full = reconstruct(&chol);
+        let leading: Vec<f64> = (0..k * k).map(|t| full[(t / k) * n + t % k]).collect();
+        let small = IncrementalCholesky::from_dense(k, &leading).unwrap();
+        let mut expect = b[..k].to_vec();
+        small.back_solve(&mut expect);
+        for (a, e) in lead[..k].iter().zip(&expect) {
+            assert!((a - e).abs() < 1e-9);
+        }
+        assert_eq!(&lead[k..], &b[k..]);
     }
 
     #[test]

@@ -76,8 +76,11 @@ impl GpMds {
     }
 
     /// Rebuilds a model from a file: header, base dynamics (stability re-checked), settings and every
-    /// training record are validated. Rebuilding adds the records in order, so predictions equal the
-    /// saved model's bit for bit. O(M^3 / 3).
+    /// training record are validated. Rebuilding adds the records in order and ends with
+    /// [`GpMds::end_stroke`] (canonical weights), so predictions equal the saved model's bit for bit when
+    /// it was saved at rest (after a completed stroke, as the session and the app save) and built by adds
+    /// (a removal's downdated factor differs from a fresh one in rounding); otherwise they agree to within
+    /// rounding (see [`crate::gp`]). O(M^3 / 3).
     pub fn from_file(file: ModelFile) -> Result<Self> {
         check_header(&file.format, MODEL_FORMAT, file.version, MODEL_VERSION)?;
         let mut model = GpMds::new(file.base, file.settings)?;
@@ -95,6 +98,7 @@ impl GpMds {
                 .insert_trained(&r.x, &r.theta)
                 .map_err(|e| Error::Format(format!("training record {i}: {e}")))?;
         }
+        model.end_stroke();
         Ok(model)
     }
 
@@ -116,6 +120,7 @@ mod tests {
             let t = k as f64 * 0.05;
             model.offer(&[0.7 * t.cos(), 0.7 * t.sin()], &[-t.sin() / 3.0, t.cos()]).unwrap();
         }
+        model.end_stroke();
         model
     }
 

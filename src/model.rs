@@ -237,6 +237,18 @@ impl GpMds {
         self.recent.clear();
     }
 
+    /// Ends a stroke (or any batch of insertions, such as a load): re-solves the GP weights canonically
+    /// ([`GaussianProcess::refresh_weights`]), dropping the rank-one drift of the adds. The weights of a
+    /// model at rest are thus a bitwise function of its factor, with no trace of how the adds were
+    /// grouped: a replay of the same operations, or a reload of a model built by adds, reproduces it bit
+    /// for bit, and undoing back to here is one O(M^2) solve. Bumps the revision if it re-solved.
+    /// O(M^2 (P + 1) / 2), nothing when already canonical.
+    pub fn end_stroke(&mut self) {
+        if self.gp.refresh_weights() {
+            self.bump();
+        }
+    }
+
     /// Training input `i` and its target theta.
     pub fn training_point(&self, i: usize) -> (&[f64], &[f64]) {
         (self.gp.input(i), self.gp.target(i))
@@ -367,7 +379,8 @@ impl GpMds {
         Ok(())
     }
 
-    /// Keeps the first `len` training points (exact undo of the last insertions).
+    /// Keeps the first `len` training points (exact undo of the last insertions; O(M^2) when `len` is the
+    /// length at the end of a stroke, see [`GaussianProcess::truncate`]).
     pub fn truncate(&mut self, len: usize) {
         if len < self.gp.len() {
             self.gp.truncate(len);

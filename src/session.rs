@@ -2,8 +2,10 @@
 //!
 //! A session is a base model plus a history of operations (strokes, point deletions, clears). The
 //! model is always the result of replaying the history on a fresh model: selection is deterministic,
-//! so a replay reproduces every decision. Undoing the last stroke truncates the GP (exact, O(M^2));
-//! anything else (an undo past a prune or a deletion, a new base system) replays.
+//! so a replay reproduces every decision. Every stroke ends with [`GpMds::end_stroke`] (canonical GP
+//! weights), live and in a replay alike, so between operations a replay reproduces the model bit for bit.
+//! Undoing the last stroke truncates the GP (exact, O(M^2)); anything else (an undo past a prune or a
+//! deletion, a new base system) replays.
 
 use serde::{Deserialize, Serialize};
 
@@ -214,6 +216,7 @@ impl Session {
         let (gp_len_before, points_before) = (active.gp_len_before, active.points_before);
         // The builder validated every sample, so offering its pairs cannot fail.
         let added = self.offer_pairs(tail).unwrap_or(0);
+        self.model.end_stroke();
         let Some(active) = self.active.take() else { return added };
         if !active.pairs.is_empty() {
             let applied = Applied { gp_len_before, points_before, truncatable: !active.pruned };
@@ -264,6 +267,7 @@ impl Session {
                     pruned |= decision.pruned.is_some();
                     self.record(pair, decision);
                 }
+                self.model.end_stroke();
                 Ok(Applied { gp_len_before, points_before, truncatable: !pruned })
             }
             Operation::DeletePoint(i) => {

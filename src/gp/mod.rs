@@ -9,9 +9,43 @@
 //!   (the GP mean of all-ones targets: about 1 inside the data, 0 far away), and the latent variance
 //!   `sigma^2(x) = sigma_f^2 - |L^{-1} k(x, X)|^2`.
 //!
-//! Adding a sample appends one row to `L` and `Z` and re-solves `W` (O(M^2 (P + 2)), never a refactor);
-//! removing one is a rank-one downdate (O(M^2 P)). Because `W` is always recomputed from `(L, Z)`,
-//! truncating the last samples restores the earlier state bit for bit.
+//! Adding a sample appends one row `[l^T, d]` to `L` and `z^T` to `Z` (one forward solve, O(M^2 / 2)) and
+//! updates `W` by the bordered-inverse identity: with `L_new = [[L, 0], [l^T, d]]` and `Z_new = [Z; z^T]`,
+//!
+//! ```text
+//! W_new = [W - u w^T; w^T],   w = z / d,   u = L^{-T} l      (one back solve of one column, O(M^2 / 2))
+//! ```
+//!
+//! so an add costs about `M^2` multiply-adds instead of the `M^2 (P + 2) / 2` of re-solving all `P + 1`
+//! columns; never a refactor. Removing a sample is a rank-one downdate of `L` and a re-solve (O(M^2 P)).
+//!
+//! **Canonical weights and drift.** The *canonical* weights of `(L, Z)` are the ones
+//! [`IncrementalCholesky::back_solve_multi`] returns: a bitwise function of `(L, Z)`, with no trace of
+//! the order of earlier weight updates (adds build `L` and `Z` deterministically from the ordered samples;
+//! a removal's downdate differs from a fresh factor in rounding).
+//! The rank-one updates equal them in exact arithmetic but not in rounding. Both share `Z` bit for bit
+//! and differ only in how `L^{-T}` is applied; with backward-stable triangular solves, to first order
+//! (max-abs norms, `c` a small constant),
+//!
+//! ```text
+//! |W - W_canonical| <~ c M eps kappa(L) (|W| + sum_j |u_j| |w_j|),   kappa(L) = sqrt(kappa(K)),
+//! ```
+//!
+//! the sum running over the adds since the last canonical solve, and
+//! `kappa(K) <= 1 + M sigma_f^2 / sigma_n^2`. That worst case grows with the number of adds and is far
+//! from attained in practice, so nothing re-solves during a stroke. Measured on the app's
+//! drawing benchmark (`tests/gp_drift.rs`: M = 1073 -> 1249, l = 0.15, sigma_f = 1, sigma_n = 0.05),
+//! `max |W - W_canonical| / max |W|` is 1.8e-14 after the 176-add stroke (5.8e-14 at worst during it)
+//! and 1.3e-14 with all 1249 adds from empty and no canonical solve, 100 times below the 1.4e-12 at which
+//! the canonical weights themselves differ from an independent dense solve; predicted means move by at
+//! most 8e-12. [`GaussianProcess::refresh_weights`] re-solves canonically (O(M^2 (P + 1) / 2));
+//! [`GaussianProcess::remove_sample`] and [`GaussianProcess::set_params`] end with one, and the
+//! model/session layer calls it at the end of every stroke, so a model at rest has canonical weights.
+//!
+//! **Exact truncation.** The process remembers the lengths at which it solved canonically (its
+//! *anchors*). Truncating to `len` re-solves canonically at the last anchor `a <= len` and replays the
+//! rank-one updates of rows `a..len` with the very same operations, so it restores the state the process
+//! had when it last held `len` samples bit for bit, whether or not that state was canonical.
 
 mod fit;
 mod grid;
@@ -118,11 +152,17 @@ pub struct GaussianProcess {
     chol: IncrementalCholesky,
     /// Row-major M x (P + 1): `L^{-1} [Y | 1]`.
     z: Vec<f64>,
-    /// Row-major M x (P + 1): `K^{-1} [Y | 1]`.
+    /// Row-major M x (P + 1): `K^{-1} [Y | 1]`, canonical or rank-one updated (module docs).
     weights: Vec<f64>,
+    /// Ascending lengths at which `weights` were solved canonically for the current leading rows;
+    /// always starts with 0 (the empty state is canonical).
+    anchors: Vec<usize>,
     cutoff: f64,
     index: CellIndex,
+    /// Scratch for the kernel column `k(X, x)` of an add.
     scratch: Vec<f64>,
+    /// Scratch for the new factor row `l`, then `u = L^{-T} l`.
+    row_scratch: Vec<f64>,
 }
 
 impl GaussianProcess {
@@ -143,9 +183,11 @@ impl GaussianProcess {
             chol: IncrementalCholesky::new(),
             z: Vec::new(),
             weights: Vec::new(),
+            anchors: vec![0],
             cutoff: DEFAULT_CUTOFF,
             index: CellIndex::new(input_dim, kernel.cutoff_radius(DEFAULT_CUTOFF)),
             scratch: Vec::new(),
+            row_scratch: Vec::new(),
         })
     }
 
@@ -194,9 +236,30 @@ impl GaussianProcess {
         &self.inputs
     }
 
-    /// Weights `K^{-1} [Y | 1]`, row-major M x (P + 1).
+    /// Weights `K^{-1} [Y | 1]`, row-major M x (P + 1): canonical, or within the drift bound of the
+    /// module docs after adds (see [`GaussianProcess::weights_are_canonical`]).
     pub fn weights(&self) -> &[f64] {
         &self.weights
+    }
+
+    /// True when [`GaussianProcess::weights`] are the canonical solve of the current samples (no add
+    /// since the last canonical solve). O(1).
+    pub fn weights_are_canonical(&self) -> bool {
+        self.anchors.last() == Some(&self.len())
+    }
+
+    /// Re-solves the weights canonically, `W = L^{-T} Z` by back substitution of all `P + 1` columns,
+    /// removing the rank-one drift; returns false (and does nothing) when they already are canonical.
+    /// Afterwards the weights are a bitwise function of `(L, Z)`, so two processes fed the same samples
+    /// by adds agree bit for bit whatever else their weight history was. O(M^2 (P + 1) / 2).
+    pub fn refresh_weights(&mut self) -> bool {
+        if self.weights_are_canonical() {
+            return false;
+        }
+        let m = self.len();
+        self.solve_weights(m);
+        self.anchors.push(m);
+        true
     }
 
     /// The Cholesky factor of `K = k(X, X) + sigma_n^2 I`.
@@ -213,13 +276,27 @@ impl GaussianProcess {
         ensure_finite("GP input", x)
     }
 
-    /// Adds one sample `(x, y)`. O(M^2 (P + 2)) time, amortised O(M) allocation; never refactors.
+    /// Adds one sample `(x, y)`: appends a row to `L` and `Z` (O(M^2 / 2)) and rank-one updates the
+    /// weights, `W_new = [W - u w^T; w^T]` with `w = z / d` and `u = L^{-T} l` (O(M^2 / 2 + M P)), see
+    /// the module docs for the identity and its drift. About `M^2` multiply-adds in all, amortised O(M)
+    /// allocation; never refactors.
     ///
     /// Since `c - l^T l = sigma_n^2 + sigma^2(x) >= sigma_n^2` in exact arithmetic, a computed pivot a
     /// little below `sigma_n^2` is rounding and is lifted to `sigma_n^2` (the documented jitter); one below
     /// `sigma_n^2 / 2` means the factor has lost accuracy and is an [`Error::NotPositiveDefinite`].
     /// On any error the GP is unchanged.
     pub fn add_sample(&mut self, x: &[f64], y: &[f64]) -> Result<()> {
+        self.push_row(x, y)?;
+        let mut l = std::mem::take(&mut self.row_scratch);
+        self.append_weights(&mut l);
+        self.row_scratch = l;
+        Ok(())
+    }
+
+    /// Appends `(x, y)` to the samples, `L` and `Z`, leaving the weights one row short, and leaves the
+    /// new row of `L` without its diagonal (`l`, length M) in `row_scratch`. O(M^2 / 2 + M P). On error
+    /// nothing changes.
+    fn push_row(&mut self, x: &[f64], y: &[f64]) -> Result<()> {
         self.check_input(x)?;
         ensure_len("GP target", y, self.output_dim)?;
         ensure_finite("GP target", y)?;
@@ -229,10 +306,15 @@ impl GaussianProcess {
         a.extend(self.inputs.chunks_exact(self.input_dim).map(|xi| self.kernel.eval(x, xi)));
         let noise_var = self.params.noise_var();
         let c = self.kernel.signal_var + noise_var;
-        let mut l = vec![0.0; m];
+        let mut l = std::mem::take(&mut self.row_scratch);
+        l.clear();
+        l.resize(m, 0.0);
         let pushed = self.chol.push_row(&a, c, &mut l, noise_var);
         self.scratch = a;
-        pushed?;
+        if let Err(e) = pushed {
+            self.row_scratch = l;
+            return Err(e);
+        }
         let d = self.chol.diag(m);
         let cols = self.cols();
         for (col, rhs) in y.iter().copied().chain([1.0]).enumerate() {
@@ -242,11 +324,30 @@ impl GaussianProcess {
         self.inputs.extend_from_slice(x);
         self.targets.extend_from_slice(y);
         self.index.insert(m, x);
-        self.resolve_weights();
+        self.row_scratch = l;
         Ok(())
     }
 
-    /// Removes sample `index`, downdating the factor. O(M^2 P).
+    /// Extends weights for the first `k` rows to the first `k + 1` by the rank-one identity of the module
+    /// docs, given `row = L[k][..k]` (overwritten with `u = L_k^{-T} row`). Deterministic: replaying it
+    /// on the same `(L, Z)` and weights gives the same bits. O(k^2 / 2 + k P).
+    fn append_weights(&mut self, row: &mut [f64]) {
+        let k = row.len();
+        let cols = self.cols();
+        let d = self.chol.diag(k);
+        self.chol.back_solve(row);
+        self.weights.truncate(k * cols);
+        self.weights.extend(self.z[k * cols..(k + 1) * cols].iter().map(|zk| zk / d));
+        let (top, new) = self.weights.split_at_mut(k * cols);
+        for (w, ui) in top.chunks_exact_mut(cols).zip(row.iter()) {
+            for (wc, nc) in w.iter_mut().zip(new.iter()) {
+                *wc -= ui * nc;
+            }
+        }
+    }
+
+    /// Removes sample `index`, downdating the factor and re-solving the weights canonically (the rows
+    /// from `index` on change, so anchors above it are dropped). O(M^2 P).
     pub fn remove_sample(&mut self, index: usize) -> Result<()> {
         let m = self.len();
         if index >= m {
@@ -263,12 +364,22 @@ impl GaussianProcess {
         }
         self.chol.forward_solve_multi_from(&mut self.z, cols, index);
         self.index.rebuild(&self.inputs, d);
-        self.resolve_weights();
+        self.anchors.retain(|&a| a <= index);
+        self.solve_weights(m - 1);
+        if !self.weights_are_canonical() {
+            self.anchors.push(m - 1);
+        }
         Ok(())
     }
 
-    /// Keeps only the first `len` samples. Exact: the state equals the one right after the `len`-th add.
-    /// O(M^2 P).
+    /// Keeps only the first `len` samples. Exact: the state equals, bit for bit, the one the process had
+    /// when it last held `len` samples (right after the `len`-th add, or after the
+    /// [`GaussianProcess::refresh_weights`] that followed it). A removal at `j` changes rows `j..`; for
+    /// `len > j` there is no such earlier state and the result is the replay below on the new rows.
+    ///
+    /// Re-solves canonically at the last anchor `a <= len` and replays the rank-one updates of rows
+    /// `a..len`: O(a^2 (P + 1) / 2 + (len - a) len^2 / 2). Truncating to a canonical state (`a = len`,
+    /// e.g. the end of a stroke, see [`GaussianProcess::refresh_weights`]) is O(len^2 (P + 1) / 2).
     pub fn truncate(&mut self, len: usize) {
         if len >= self.len() {
             return;
@@ -278,7 +389,18 @@ impl GaussianProcess {
         self.targets.truncate(len * self.output_dim);
         self.z.truncate(len * self.cols());
         self.index.rebuild(&self.inputs, self.input_dim);
-        self.resolve_weights();
+        while self.anchors.last().is_some_and(|&a| a > len) {
+            self.anchors.pop();
+        }
+        let anchor = self.anchors.last().copied().unwrap_or(0);
+        self.solve_weights(anchor);
+        let mut row = std::mem::take(&mut self.row_scratch);
+        for k in anchor..len {
+            row.clear();
+            row.extend_from_slice(&self.chol.row(k)[..k]);
+            self.append_weights(&mut row);
+        }
+        self.row_scratch = row;
     }
 
     /// Reserves memory for `additional` more samples, so that the next adds do not reallocate the
@@ -296,15 +418,19 @@ impl GaussianProcess {
         self.truncate(0);
     }
 
-    /// Replaces the hyperparameters and refactors from scratch, O(M^3 / 3). On error (invalid params, or
-    /// a failed factorisation) the GP keeps its previous parameters and state.
+    /// Replaces the hyperparameters and refactors from scratch, O(M^3 / 6), then solves the weights
+    /// canonically once: the result equals a fresh GP fed the same samples by
+    /// [`GaussianProcess::add_sample`] and then [`GaussianProcess::refresh_weights`], bit for bit. On
+    /// error (invalid params, or a failed factorisation) the GP keeps its previous parameters and state.
     pub fn set_params(&mut self, params: GpParams) -> Result<()> {
         let params = params.check()?;
         let mut fresh = GaussianProcess::new(self.input_dim, self.output_dim, params)?;
         fresh.set_cutoff(self.cutoff)?;
+        fresh.reserve(self.len());
         for i in 0..self.len() {
-            fresh.add_sample(self.input(i), self.target(i))?;
+            fresh.push_row(self.input(i), self.target(i))?;
         }
+        fresh.refresh_weights();
         *self = fresh;
         Ok(())
     }
@@ -337,10 +463,12 @@ impl GaussianProcess {
         self.cutoff * self.kernel.signal_var * worst
     }
 
-    fn resolve_weights(&mut self) {
+    /// Sets the weights of the first `len` rows to their canonical solve `L_len^{-T} Z[..len]`
+    /// (bitwise a function of those rows only). O(len^2 (P + 1) / 2).
+    fn solve_weights(&mut self, len: usize) {
         let cols = self.cols();
         self.weights.clear();
-        self.weights.extend_from_slice(&self.z);
+        self.weights.extend_from_slice(&self.z[..len * cols]);
         self.chol.back_solve_multi(&mut self.weights, cols);
     }
 

@@ -118,6 +118,95 @@ proptest! {
     }
 }
 
+/// `max |W - W_canonical| / max |W_canonical|`, with `W_canonical` the back solve of the same `(L, Z)`.
+fn drift(gp: &GaussianProcess) -> f64 {
+    let mut exact = gp.clone();
+    exact.refresh_weights();
+    let scale = exact.weights().iter().fold(0.0f64, |m, w| m.max(w.abs()));
+    let diff = gp.weights().iter().zip(exact.weights()).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    if scale > 0.0 { diff / scale } else { diff }
+}
+
+#[derive(Debug, Clone)]
+enum Step {
+    Add([f64; 2], [f64; 2]),
+    Remove(usize),
+    Refresh,
+}
+
+/// Inputs clustered in a small box relative to `l = 0.3` with `sigma_n / sigma_f` near its floor, so
+/// `K` is ill-conditioned (cond up to ~1e6).
+fn step() -> impl Strategy<Value = Step> {
+    prop_oneof![
+        8 => ((-0.3f64..0.3, -0.3f64..0.3), (-2.0f64..2.0, -1.0f64..1.0)).prop_map(|((a, b), (c, d))| Step::Add([a, b], [c, d])),
+        1 => (0usize..1000).prop_map(Step::Remove),
+        1 => Just(Step::Refresh),
+    ]
+}
+
+fn ill_conditioned() -> GpParams {
+    GpParams { length_scale: 0.3, signal_std: 1.0, noise_std: 1e-3 }
+}
+
+fn apply(gp: &mut GaussianProcess, s: &Step) {
+    match s {
+        Step::Add(x, y) => gp.add_sample(x, y).unwrap(),
+        Step::Remove(i) if !gp.is_empty() => gp.remove_sample(i % gp.len()).unwrap(),
+        Step::Remove(_) => {}
+        Step::Refresh => {
+            gp.refresh_weights();
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    #[test]
+    fn rank_one_weights_stay_within_1e_9_of_the_canonical_back_solve(
+        steps in prop::collection::vec(step(), 1..80),
+    ) {
+        let mut gp = GaussianProcess::new(2, 2, ill_conditioned()).unwrap();
+        for s in &steps {
+            apply(&mut gp, s);
+            let canonical_expected = !matches!(s, Step::Add(..));
+            prop_assert!(!canonical_expected || gp.weights_are_canonical());
+            prop_assert!(drift(&gp) < 1e-9, "drift {} after {s:?} at M = {}", drift(&gp), gp.len());
+        }
+    }
+
+    #[test]
+    fn truncation_restores_any_earlier_state_bit_for_bit(
+        prefix in prop::collection::vec(step(), 0..30),
+        first in ((-0.3f64..0.3, -0.3f64..0.3), -1.0f64..1.0),
+        suffix in prop::collection::vec(step(), 0..30),
+    ) {
+        let mut gp = GaussianProcess::new(2, 2, ill_conditioned()).unwrap();
+        for s in &prefix {
+            apply(&mut gp, s);
+        }
+        let snapshot = gp.clone();
+        let len = gp.len();
+        // Adds, refreshes and removals above the snapshot, never back down to `len` samples.
+        let ((a, b), y) = first;
+        gp.add_sample(&[a, b], &[y, -y]).unwrap();
+        for s in &suffix {
+            match s {
+                Step::Remove(i) if gp.len() > len + 1 => {
+                    gp.remove_sample(len + i % (gp.len() - len)).unwrap();
+                }
+                Step::Remove(_) => {}
+                other => apply(&mut gp, other),
+            }
+        }
+        gp.truncate(len);
+        prop_assert_eq!(gp.weights(), snapshot.weights());
+        prop_assert_eq!(gp.factor(), snapshot.factor());
+        prop_assert_eq!(gp.weights_are_canonical(), snapshot.weights_are_canonical());
+        prop_assert_eq!(gp.predict(&[0.1, -0.2]).unwrap(), snapshot.predict(&[0.1, -0.2]).unwrap());
+    }
+}
+
 #[test]
 fn truncation_restores_the_earlier_state_bit_for_bit() {
     let mut gp = GaussianProcess::new(2, 2, params()).unwrap();
@@ -186,6 +275,9 @@ fn set_params_refactors_without_stale_state() {
     for i in 0..gp.len() {
         fresh.add_sample(gp.input(i), gp.target(i)).unwrap();
     }
+    assert!(!fresh.weights_are_canonical() && gp.weights_are_canonical());
+    fresh.refresh_weights();
+    assert_eq!(gp.weights(), fresh.weights());
     assert_eq!(gp.predict(&[0.4, 0.1]).unwrap(), fresh.predict(&[0.4, 0.1]).unwrap());
 }
 
