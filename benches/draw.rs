@@ -56,14 +56,28 @@ fn bench_draw(c: &mut Criterion) {
     group.bench_function("gp_only", |b| {
         b.iter_batched(|| start.clone(), |(s, bn)| replay(s, bn, |_| {}), BatchSize::LargeInput)
     });
-    group.bench_function("gp_and_full_rebuild", |b| {
+    let key =
+        |s: &Session| FieldKey { epoch: 0, revision: s.model().revision(), spacing_px: 24.0, coarse: true };
+    // Baseline: what every frame cost before the cache followed changes: a fresh grid and a full
+    // Jobard-Lefer rebuild after each sample.
+    group.bench_function("gp_and_rebuild_every_frame", |b| {
+        b.iter_batched(
+            || start.clone(),
+            |(s, bn)| {
+                replay(s, bn, |s| {
+                    black_box(RenderCache::default().get(key(s), s.model(), VISIBLE, SCALE).lines.len());
+                })
+            },
+            BatchSize::LargeInput,
+        )
+    });
+    // The app: one cache across frames (rank-one grid updates, respaced streamlines).
+    group.bench_function("gp_and_render_cache", |b| {
         b.iter_batched(
             || (start.clone(), RenderCache::default()),
             |((s, bn), mut cache)| {
                 replay(s, bn, |s| {
-                    let key =
-                        FieldKey { epoch: 0, revision: s.model().revision(), spacing_px: 24.0, coarse: true };
-                    black_box(cache.get(key, s.model(), VISIBLE, SCALE));
+                    black_box(cache.get(key(s), s.model(), VISIBLE, SCALE).lines.len());
                 })
             },
             BatchSize::LargeInput,
