@@ -10,6 +10,7 @@ import { serveDir } from '../tests/e2e/lib/server.mjs';
 
 const ROOT = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '..');
 const runs = Number(process.argv[2] ?? 1);
+const query = process.argv[3] ? `&${process.argv[3]}` : '';
 const server = await serveDir(path.join(ROOT, 'dist'));
 const profile = await fs.mkdtemp(path.join(os.tmpdir(), 'gpmds-bench-'));
 const context = await chromium.launchPersistentContext(profile, {
@@ -23,7 +24,7 @@ try {
   for (let r = 0; r < runs; r++) {
     const page = await context.newPage();
     page.on('pageerror', (err) => console.error(`page error: ${err}`));
-    await page.goto(`${server.url}?bench=draw`, { waitUntil: 'load' });
+    await page.goto(`${server.url}?bench=draw${query}`, { waitUntil: 'load' });
     await page.waitForFunction(
       () => {
         if (typeof window.gpmdsStatus !== 'function') return false;

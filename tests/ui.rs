@@ -359,3 +359,17 @@ fn a_scripted_run_closes_the_window_after_its_frames() {
     plain.run_steps(10);
     assert!(!closes(&plain), "no Close without a scripted exit");
 }
+
+#[test]
+fn layers_named_in_the_url_are_switched_off_and_unknown_names_are_ignored() {
+    let run = |app: GpmdsApp| {
+        let mut h = Harness::builder()
+            .with_size(vec2(1200.0, 800.0))
+            .build_ui_state(|ui, app: &mut GpmdsApp| app.show(ui, None), app);
+        h.run_steps(5);
+        h.state().status().particles
+    };
+    assert!(run(GpmdsApp::new()) > 0, "particles are on by default");
+    assert_eq!(run(GpmdsApp::new().with_layers_off("heat, particles,no-such-layer")), 0);
+    assert!(run(GpmdsApp::new().with_layers_off("")) > 0);
+}

@@ -8,7 +8,8 @@
 
 use crate::demonstration::TrainingPair;
 
-use super::status::{BenchParts, BenchReport, FrameTimes};
+use super::frame_parts::{FrameParts, PartsSummary};
+use super::status::{BenchReport, FrameTimes};
 
 /// Selected points to reach before the measured stroke.
 pub const TARGET_SELECTED: usize = 1000;
@@ -41,7 +42,10 @@ pub struct Bench {
     draw_frame: usize,
     times: FrameTimes,
     reflect: FrameTimes,
-    parts: [FrameTimes; 4],
+    /// Parts of each measured frame, in order.
+    parts: Vec<FrameParts>,
+    /// CPU time of each measured frame, in the same order.
+    cpu: Vec<f32>,
     report: BenchReport,
     rng: u64,
 }
@@ -53,7 +57,8 @@ impl Default for Bench {
             draw_frame: 0,
             times: FrameTimes::with_capacity(DRAW_FRAMES + 8),
             reflect: FrameTimes::with_capacity(4096),
-            parts: std::array::from_fn(|_| FrameTimes::with_capacity(DRAW_FRAMES + 8)),
+            parts: Vec::with_capacity(DRAW_FRAMES + 8),
+            cpu: Vec::with_capacity(DRAW_FRAMES + 8),
             report: BenchReport { phase: "fill", ..BenchReport::default() },
             rng: 0x2545_F491_4F6C_DD1D,
         }
@@ -110,6 +115,7 @@ impl Bench {
                     && let Some(ms) = cpu_ms
                 {
                     self.times.push(ms);
+                    self.cpu.push(ms);
                 }
                 self.draw_frame += 1;
                 if self.draw_frame > DRAW_FRAMES {
@@ -132,20 +138,17 @@ impl Bench {
         }
     }
 
-    /// Records the wall time (ms) of one measured frame's parts: GP work, grid, streamlines and the
-    /// whole update (see [`BenchParts`]). Ignored outside the measured stroke.
-    pub fn record_parts(&mut self, gp: f64, grid: f64, lines: f64, update: f64) {
+    /// Records where one measured frame's update time went. Ignored outside the measured stroke.
+    /// The i-th recorded frame is the one whose CPU time arrives with the (i+1)-th measured tick.
+    pub fn record_parts(&mut self, parts: FrameParts) {
         if self.report.phase == "draw" {
-            for (t, ms) in self.parts.iter_mut().zip([gp, grid, lines, update]) {
-                t.push(ms as f32);
-            }
+            self.parts.push(parts);
         }
     }
 
     fn finish(&mut self) {
-        let q = |t: &FrameTimes| [t.percentile(0.5), t.percentile(0.95)];
-        let [gp, grid, lines, update] = &self.parts;
-        self.report.parts = BenchParts { gp: q(gp), grid: q(grid), lines: q(lines), update: q(update) };
+        let frames: Vec<_> = self.parts.iter().copied().zip(self.cpu.iter().copied()).collect();
+        self.report.parts = PartsSummary::of(&frames);
         let r = &mut self.report;
         r.phase = "done";
         r.done = true;
@@ -158,7 +161,7 @@ impl Bench {
         log::info!(
             "gpmds bench=draw: {} frames with M ~ {}: frame CPU p50 {:?} ms, p95 {:?} ms, max {:?} ms; \
              {} points accepted while drawing, accepted point -> field p95 {:?} ms (same frame); \
-             parts [p50, p95] ms: {:?}",
+             slowest frames' parts (ms): {:?}",
             r.frames,
             r.selected,
             r.p50,
@@ -166,7 +169,7 @@ impl Bench {
             r.max,
             r.accepted_while_drawing,
             r.reflect_ms_p95,
-            r.parts
+            r.parts.slowest
         );
     }
 

@@ -14,6 +14,7 @@ pub mod controls;
 mod convert;
 pub mod examples;
 pub mod exit_after;
+pub mod frame_parts;
 mod heatmap;
 mod help;
 mod legend;
@@ -45,6 +46,7 @@ use egui::{Align2, Color32, FontId, Key, Modifiers, Pos2, Shape, Stroke, Ui};
 use bench::{Bench, BenchStep};
 use canvas::{CanvasInteraction, Sample, View, WorldRect, screen_of};
 use controls::{Changes, Controls, FitProgress, Mode, ModelSliders, PanelInfo, app_model_settings};
+use frame_parts::{FrameParts, Lap};
 use heatmap::HeatTexture;
 use particles::{MAX_PARTICLES, Particles};
 use render::{FieldKey, LineStyle, RenderCache};
@@ -131,6 +133,8 @@ pub struct GpmdsApp {
     gp_ms: f64,
     /// This frame's render-data rebuild: (grid, streamlines) wall time in ms, zeros without one.
     rebuild_ms: (f64, f64),
+    /// This frame's parts so far (for the bench).
+    parts: FrameParts,
     gp_update_ms: Option<f32>,
     times: FrameTimes,
     frames: u64,
@@ -195,6 +199,7 @@ impl GpmdsApp {
             accepted_at: None,
             gp_ms: 0.0,
             rebuild_ms: (0.0, 0.0),
+            parts: FrameParts::default(),
             gp_update_ms: None,
             times: FrameTimes::default(),
             frames: 0,
@@ -222,6 +227,24 @@ impl GpmdsApp {
     pub fn with_bench(mut self, on: bool) -> Self {
         self.bench = on.then(Bench::default);
         self.persist &= !on;
+        self
+    }
+
+    /// Turns display layers off by name (comma-separated: `heat`, `particles`, `points`, `axes`,
+    /// `arrows`), e.g. to measure what each costs in the benchmark (`?bench=draw&off=heat`). Unknown
+    /// names are ignored.
+    pub fn with_layers_off(mut self, names: &str) -> Self {
+        let d = &mut self.controls.display;
+        for name in names.split(',') {
+            match name.trim() {
+                "heat" => d.heat = HeatLayer::Off,
+                "particles" => d.particles = false,
+                "points" => d.points = false,
+                "axes" => d.axes = false,
+                "arrows" => d.arrows = false,
+                _ => {}
+            }
+        }
         self
     }
 
@@ -551,6 +574,7 @@ impl GpmdsApp {
         if let Some(i) = self.pending_example.take() {
             self.load_example(i);
         }
+        self.parts = FrameParts::default();
         self.run_bench(cpu_ms);
         let status = self.status.clone();
         let info = PanelInfo {
@@ -561,6 +585,7 @@ impl GpmdsApp {
         };
         let seds_running = self.seds.is_some();
         let note = self.note.clone();
+        let mut lap = Lap::start();
         let (changes, data_action, session_action) = egui::Panel::left("controls")
             .resizable(false)
             .exact_size(290.0)
@@ -577,11 +602,14 @@ impl GpmdsApp {
                     .inner
             })
             .inner;
+        self.parts.panel = lap.split();
         self.apply(changes);
         self.data_frame(&ui.ctx().clone(), data_action, session_action);
         self.step_fit();
         self.keyboard(ui);
-        egui::CentralPanel::default().frame(egui::Frame::NONE.fill(palette::BACKGROUND)).show(ui, |ui| {
+        // No fill: the canvas background is the clear colour (see `clear_color`), which saves the
+        // renderer one blended quad over the whole canvas every frame.
+        egui::CentralPanel::default().frame(egui::Frame::NONE).show(ui, |ui| {
             self.canvas(ui);
         });
         if self.controls.help {
@@ -599,7 +627,14 @@ impl GpmdsApp {
         }
         if let Some(b) = self.bench.as_mut() {
             let (grid, lines) = self.rebuild_ms;
-            b.record_parts(self.gp_ms, grid, lines, clock::now_ms() - t_update);
+            let parts = FrameParts {
+                gp: self.gp_ms as f32,
+                grid: grid as f32,
+                lines: lines as f32,
+                update: (clock::now_ms() - t_update) as f32,
+                ..self.parts
+            };
+            b.record_parts(parts);
         }
         self.frames += 1;
         self.publish();
@@ -952,6 +987,7 @@ impl GpmdsApp {
         let stamp = self.cache.rebuilds();
         let Some(data) = self.cache.current() else { return };
         let field = data.field(self.session.model().base());
+        let mut lap = Lap::start();
         self.heat.paint(ui.ctx(), &painter, &data.grid, stamp, display.heat, &to_screen);
         if display.original_overlay {
             let style = LineStyle { width: 1.0, colour: palette::ORIGINAL, arrows: None };
@@ -960,6 +996,7 @@ impl GpmdsApp {
         let arrows =
             display.arrows.then(|| (4.0 * display.spacing_px / (0.25 * display.spacing_px)) as usize);
         let style = LineStyle { width: display.line_width, colour: palette::LINE, arrows };
+        self.parts.heat = lap.split();
         render::paint_streamlines(&painter, &data.lines, &to_screen, style);
         if let Some(demos) = &self.data.loaded {
             demos.paint(&painter, |w| screen_of(&to_screen, w));
@@ -969,6 +1006,7 @@ impl GpmdsApp {
         if rebuilt {
             self.rebuild_ms = (data.grid_ms, data.build_ms - data.grid_ms);
         }
+        self.parts.shapes = lap.split();
         if display.particles {
             let area = visible.expand(0.02);
             let count = (f64::from(display.particle_density) * MAX_PARTICLES as f64 * f64::from(rect.area())
@@ -979,6 +1017,7 @@ impl GpmdsApp {
         } else {
             self.particles.step(&field, &visible, 0, 0.0);
         }
+        self.parts.particles = lap.split();
 
         let (stroke_from, point_from) = self.clear_mark();
         for stroke in self.strokes.iter().skip(stroke_from).chain(self.current.as_ref()) {
@@ -1013,6 +1052,7 @@ impl GpmdsApp {
         };
         legend::paint(&painter, rect, display.heat, display.original_overlay, style);
         self.hover(&painter, rect, &response, &input, &to_screen);
+        self.parts.shapes += lap.split();
         if moving
             || display.particles
             || self.bench.as_ref().is_some_and(|b| !b.report().done)
@@ -1116,6 +1156,11 @@ impl GpmdsApp {
 }
 
 impl eframe::App for GpmdsApp {
+    /// The canvas background (the central panel has no fill of its own).
+    fn clear_color(&self, _: &egui::Visuals) -> [f32; 4] {
+        palette::BACKGROUND.to_normalized_gamma_f32()
+    }
+
     fn ui(&mut self, ui: &mut Ui, frame: &mut eframe::Frame) {
         self.show(ui, frame.info().cpu_usage);
     }

@@ -5,6 +5,8 @@
 
 use serde::Serialize;
 
+use super::frame_parts::PartsSummary;
+
 /// Ring buffer of the last `capacity` frame CPU times in milliseconds.
 ///
 /// `push` is O(1); `percentile` copies and sorts the window, O(n log n) with n <= capacity (120 by
@@ -130,23 +132,8 @@ pub struct BenchReport {
     pub reflect_ms_p95: Option<f32>,
     /// Frames between an accepted point and the field showing it (0: the same frame).
     pub reflect_frames: u32,
-    /// Where the measured frames' time went: `[p50, p95]` in ms of each part.
-    pub parts: BenchParts,
-}
-
-/// Per-frame wall time of the parts of the measured frames, `[p50, p95]` in ms each. `update` is the
-/// whole app update (it contains the others); frame CPU minus `update` is egui's tessellation and the
-/// paint submission.
-#[derive(Debug, Clone, Default, PartialEq, Serialize)]
-pub struct BenchParts {
-    /// Offering the pen sample to the session (selection + GP insertion).
-    pub gp: [Option<f32>; 2],
-    /// Modulation grid of the render data (0 on frames without a rebuild).
-    pub grid: [Option<f32>; 2],
-    /// Tracing the streamlines on it (0 on frames without a rebuild).
-    pub lines: [Option<f32>; 2],
-    /// The app's whole update, painting commands included.
-    pub update: [Option<f32>; 2],
+    /// Where the measured frames' update time went.
+    pub parts: PartsSummary,
 }
 
 #[cfg(test)]

@@ -1,6 +1,7 @@
 //! Browser entry (wasm32 only): starts eframe on the page's canvas, removes the loading text, shows
 //! start failures and panics in the page, exposes `window.gpmdsStatus()`, and starts the scripted
-//! benchmark when the URL has `?bench=draw`.
+//! benchmark when the URL has `?bench=draw` (with `&off=heat,particles,...` to switch display layers
+//! off, see [`GpmdsApp::with_layers_off`]).
 //!
 //! `gpmdsStatus()` returns the app's latest [`StatusReport`](super::status::StatusReport) as a JSON
 //! string; the app publishes it after every frame into a shared `Rc<RefCell<..>>` that the JS closure
@@ -71,7 +72,8 @@ async fn start_on_canvas(runner: &eframe::WebRunner, sink: StatusSink) -> Result
                 let app = GpmdsApp::new().with_status_sink(sink);
                 // A scripted page (benchmark, example) starts from its own state, not the saved one.
                 let app = if bench || example.is_some() { app } else { app.restore(cc.storage) };
-                Ok(Box::new(app.with_bench(bench).with_example(example)))
+                let off = query_value("off").unwrap_or_default();
+                Ok(Box::new(app.with_bench(bench).with_example(example).with_layers_off(&off)))
             }),
         )
         .await
@@ -89,6 +91,14 @@ fn bench_requested() -> bool {
 fn example_requested() -> Option<usize> {
     let q = web_sys::window()?.location().search().ok()?;
     q.trim_start_matches('?').split('&').find_map(|kv| kv.strip_prefix("example=")?.parse().ok())
+}
+
+/// The value of `key=value` in the page URL's query, if present.
+fn query_value(key: &str) -> Option<String> {
+    let q = web_sys::window()?.location().search().ok()?;
+    q.trim_start_matches('?')
+        .split('&')
+        .find_map(|kv| Some(kv.strip_prefix(key)?.strip_prefix('=')?.to_owned()))
 }
 
 /// `window.gpmdsStatus = () => JSON string`.
