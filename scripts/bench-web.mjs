@@ -1,11 +1,13 @@
 // Runs the app's scripted drawing benchmark (`?bench=draw`) in headless chromium against dist/
 // (build it first: `trunk build --release`) and prints each run's report as JSON.
-// Usage: node scripts/bench-web.mjs [runs]   (CHROMIUM_PATH overrides /usr/bin/chromium)
+// Usage: node scripts/bench-web.mjs [runs] [query]   e.g. `3 off=heat,particles` (display layers off);
+// CHROMIUM_PATH overrides /usr/bin/chromium.
 import fs from 'node:fs/promises';
 import os from 'node:os';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { chromium } from 'playwright-core';
+import { runBench } from '../tests/e2e/lib/bench.mjs';
 import { serveDir } from '../tests/e2e/lib/server.mjs';
 
 const ROOT = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '..');
@@ -24,17 +26,7 @@ try {
   for (let r = 0; r < runs; r++) {
     const page = await context.newPage();
     page.on('pageerror', (err) => console.error(`page error: ${err}`));
-    await page.goto(`${server.url}?bench=draw${query}`, { waitUntil: 'load' });
-    await page.waitForFunction(
-      () => {
-        if (typeof window.gpmdsStatus !== 'function') return false;
-        const s = JSON.parse(window.gpmdsStatus());
-        return s.bench && s.bench.done;
-      },
-      null,
-      { timeout: 300_000, polling: 500 },
-    );
-    const s = JSON.parse(await page.evaluate(() => window.gpmdsStatus()));
+    const s = await runBench(page, server.url, { query });
     console.log(JSON.stringify({ run: r + 1, load: os.loadavg()[0].toFixed(2), ...s.bench }));
     await page.close();
   }

@@ -9,6 +9,7 @@ import path from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { chromium } from 'playwright-core';
 import { decodePng, pixel, colourDistance } from './lib/png.mjs';
+import { runBench } from './lib/bench.mjs';
 import { serveDir } from './lib/server.mjs';
 
 const ROOT = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
@@ -186,17 +187,7 @@ test('?bench=draw replays a drawing session and reports frame-time percentiles',
     if (msg.text().includes('bench=draw')) console.log(msg.text());
   });
   bench.on('pageerror', (err) => pageErrors.push(String(err)));
-  await bench.goto(`${server.url}?bench=draw`, { waitUntil: 'load' });
-  await bench.waitForFunction(
-    () => {
-      if (typeof window.gpmdsStatus !== 'function') return false;
-      const s = JSON.parse(window.gpmdsStatus());
-      return s.bench && s.bench.done;
-    },
-    null,
-    { timeout: 100_000, polling: 500 },
-  );
-  const s = JSON.parse(await bench.evaluate(() => window.gpmdsStatus()));
+  const s = await runBench(bench, server.url, { timeout: 100_000 });
   console.log(`bench: ${JSON.stringify(s.bench)}`);
   await bench.screenshot({ path: path.join(ARTIFACTS, 'app-bench.png') });
   await fs.writeFile(path.join(ARTIFACTS, 'bench.json'), JSON.stringify(s.bench, null, 2));
@@ -204,6 +195,9 @@ test('?bench=draw replays a drawing session and reports frame-time percentiles',
   assert.ok(s.bench.frames >= 200, `only ${s.bench.frames} measured frames`);
   for (const k of ['p50', 'p95', 'max']) assert.equal(typeof s.bench[k], 'number', `${k} missing`);
   assert.ok(s.bench.p50 <= s.bench.p95 && s.bench.p95 <= s.bench.max);
+  const parts = s.bench.parts;
+  assert.ok(parts.slowest_frames >= 1 && parts.p50.update > 0, `no frame parts: ${JSON.stringify(parts)}`);
+  assert.ok(parts.slowest.update <= parts.slowest_cpu, 'the update is part of the frame CPU time');
   assert.ok(s.bench.selected >= 900, `only ${s.bench.selected} selected points before the measured stroke`);
   assert.equal(s.last_error, null, `last_error: ${s.last_error}`);
 });
