@@ -227,12 +227,11 @@ fn core_rect(r: &WorldRect) -> Option<Rect> {
     Rect::new(r.min, r.max).ok()
 }
 
-/// Streamline settings; `coarse` takes longer arc-length steps (fewer points while drawing).
-fn spacing_params(seed: [f64; 2], coarse: bool) -> Option<crate::field::ValidSpacingParams> {
+/// Streamline settings starting at `seeds` (none: the rect centre for a full build; a respace seeds
+/// itself near the changed cells); `coarse` takes longer arc-length steps (fewer points while drawing).
+fn spacing_params(seeds: Vec<[f64; 2]>, coarse: bool) -> Option<crate::field::ValidSpacingParams> {
     let step_ratio = if coarse { 0.4 } else { 0.25 };
-    SpacingParams { seeds: vec![seed], step_ratio, max_points: MAX_LINE_POINTS, ..SpacingParams::default() }
-        .check()
-        .ok()
+    SpacingParams { seeds, step_ratio, max_points: MAX_LINE_POINTS, ..SpacingParams::default() }.check().ok()
 }
 
 impl RenderCache {
@@ -291,7 +290,7 @@ impl RenderCache {
         let d_sep = f64::from(key.spacing_px) / scale;
         let field = GridField { base: model.base(), grid: &grid, gains: &gains };
         let seed = attractor_of(model.base()).map_or(visible_center(&visible), |a| [a[0] + d_sep, a[1]]);
-        let lines = match (core_rect(&domain), spacing_params(seed, key.coarse)) {
+        let lines = match (core_rect(&domain), spacing_params(vec![seed], key.coarse)) {
             (Some(r), Some(p)) => evenly_spaced_streamlines(&field, &r, d_sep, &p).unwrap_or_default(),
             _ => Vec::new(),
         };
@@ -321,7 +320,8 @@ impl RenderCache {
         let gains = modulation_gains(&grid);
         let grid_ms = super::clock::now_ms() - t0;
         let d_sep = f64::from(key.spacing_px) / d.scale;
-        let (Some(rect), Some(params)) = (core_rect(&d.domain), spacing_params(origin, key.coarse)) else {
+        let (Some(rect), Some(params)) = (core_rect(&d.domain), spacing_params(Vec::new(), key.coarse))
+        else {
             return false;
         };
         let Ok(mut changed) = ChangedCells::new(&rect, d_sep) else { return false };
@@ -369,7 +369,7 @@ impl RenderCache {
             let domain = visible.expand(IDLE_MARGIN);
             let d_sep = f64::from(spacing_px) / scale;
             let seed = attractor_of(base).map_or(visible_center(&visible), |a| [a[0] + d_sep, a[1]]);
-            let lines = match (core_rect(&domain), spacing_params(seed, false)) {
+            let lines = match (core_rect(&domain), spacing_params(vec![seed], false)) {
                 (Some(r), Some(p)) => evenly_spaced_streamlines(base, &r, d_sep, &p).unwrap_or_default(),
                 _ => Vec::new(),
             };
