@@ -14,7 +14,7 @@ import fsp from 'node:fs/promises';
 import os from 'node:os';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
-import { chromium } from 'playwright-core';
+import { launchHeadless } from '../tests/e2e/lib/browser.mjs';
 import { serveDir } from '../tests/e2e/lib/server.mjs';
 
 const ROOT = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '..');
@@ -94,13 +94,7 @@ function busyPeriods(lines, tid) {
 
 const server = await serveDir(path.join(ROOT, 'dist'));
 const profile = await fsp.mkdtemp(path.join(os.tmpdir(), 'gpmds-bench-cpu-'));
-const context = await chromium.launchPersistentContext(profile, {
-  executablePath: process.env.CHROMIUM_PATH ?? '/usr/bin/chromium',
-  headless: true,
-  viewport: { width: 1280, height: 800 },
-  deviceScaleFactor: 1,
-  args: ['--no-sandbox', '--disable-gpu', '--enable-unsafe-swiftshader', '--disable-dev-shm-usage'],
-});
+const context = await launchHeadless(profile);
 const traceFile = path.join(profile, 'sched.data');
 try {
   const page = await context.newPage();

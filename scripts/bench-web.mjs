@@ -6,8 +6,8 @@ import fs from 'node:fs/promises';
 import os from 'node:os';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
-import { chromium } from 'playwright-core';
 import { runBench } from '../tests/e2e/lib/bench.mjs';
+import { launchHeadless } from '../tests/e2e/lib/browser.mjs';
 import { serveDir } from '../tests/e2e/lib/server.mjs';
 
 const ROOT = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '..');
@@ -15,13 +15,7 @@ const runs = Number(process.argv[2] ?? 1);
 const query = process.argv[3] ? `&${process.argv[3]}` : '';
 const server = await serveDir(path.join(ROOT, 'dist'));
 const profile = await fs.mkdtemp(path.join(os.tmpdir(), 'gpmds-bench-'));
-const context = await chromium.launchPersistentContext(profile, {
-  executablePath: process.env.CHROMIUM_PATH ?? '/usr/bin/chromium',
-  headless: true,
-  viewport: { width: 1280, height: 800 },
-  deviceScaleFactor: 1,
-  args: ['--no-sandbox', '--disable-gpu', '--enable-unsafe-swiftshader', '--disable-dev-shm-usage'],
-});
+const context = await launchHeadless(profile);
 try {
   for (let r = 0; r < runs; r++) {
     const page = await context.newPage();

@@ -7,16 +7,14 @@ import fs from 'node:fs/promises';
 import os from 'node:os';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
-import { chromium } from 'playwright-core';
 import { decodePng, pixel, colourDistance } from './lib/png.mjs';
 import { runBench } from './lib/bench.mjs';
+import { VIEWPORT, launchBrowser, launchHeadless } from './lib/browser.mjs';
 import { serveDir } from './lib/server.mjs';
 
 const ROOT = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
 const DIST = path.join(ROOT, 'dist');
 const ARTIFACTS = path.join(ROOT, 'test-artifacts');
-const CHROMIUM = process.env.CHROMIUM_PATH ?? '/usr/bin/chromium';
-const VIEWPORT = { width: 1280, height: 800 };
 // The side panel is 270 points wide; everything right of it is the canvas.
 const CANVAS = { left: 280, top: 10, right: VIEWPORT.width - 10, bottom: VIEWPORT.height - 10 };
 
@@ -41,13 +39,7 @@ before(async () => {
   await fs.mkdir(ARTIFACTS, { recursive: true });
   server = await serveDir(DIST);
   profile = await fs.mkdtemp(path.join(os.tmpdir(), 'gpmds-chromium-'));
-  context = await chromium.launchPersistentContext(profile, {
-    executablePath: CHROMIUM,
-    headless: true,
-    viewport: VIEWPORT,
-    deviceScaleFactor: 1,
-    args: ['--no-sandbox', '--disable-gpu', '--enable-unsafe-swiftshader', '--disable-dev-shm-usage'],
-  });
+  context = await launchHeadless(profile);
   page = context.pages()[0] ?? (await context.newPage());
   page.on('console', (msg) => {
     if (msg.type() === 'error') consoleErrors.push(msg.text());
@@ -262,11 +254,7 @@ test('the session survives a reload, its share link reproduces it elsewhere, a b
   const s1 = await status();
   assert.equal(s1.selected, s0.selected, `after reload: selected ${s0.selected} -> ${s1.selected}`);
   assert.equal(s1.strokes, s0.strokes);
-  const browser = await chromium.launch({
-    executablePath: CHROMIUM,
-    headless: true,
-    args: ['--no-sandbox', '--disable-gpu', '--enable-unsafe-swiftshader', '--disable-dev-shm-usage'],
-  });
+  const browser = await launchBrowser();
   try {
     const fresh = await (await browser.newContext({ viewport: VIEWPORT })).newPage();
     fresh.on('pageerror', (err) => pageErrors.push(String(err)));
