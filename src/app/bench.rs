@@ -40,7 +40,6 @@ pub enum BenchStep {
 pub struct Bench {
     fill_strokes: usize,
     draw_frame: usize,
-    times: FrameTimes,
     reflect: FrameTimes,
     /// Parts of each measured frame, in order.
     parts: Vec<FrameParts>,
@@ -55,7 +54,6 @@ impl Default for Bench {
         Self {
             fill_strokes: 0,
             draw_frame: 0,
-            times: FrameTimes::with_capacity(DRAW_FRAMES + 8),
             reflect: FrameTimes::with_capacity(4096),
             parts: Vec::with_capacity(DRAW_FRAMES + 8),
             cpu: Vec::with_capacity(DRAW_FRAMES + 8),
@@ -114,7 +112,6 @@ impl Bench {
                 if self.draw_frame > 0
                     && let Some(ms) = cpu_ms
                 {
-                    self.times.push(ms);
                     self.cpu.push(ms);
                 }
                 self.draw_frame += 1;
@@ -152,10 +149,14 @@ impl Bench {
         let r = &mut self.report;
         r.phase = "done";
         r.done = true;
-        r.frames = self.times.len();
-        r.p50 = self.times.percentile(0.5);
-        r.p95 = self.times.percentile(0.95);
-        r.max = self.times.percentile(1.0);
+        let mut times = FrameTimes::with_capacity(self.cpu.len());
+        for &ms in &self.cpu {
+            times.push(ms);
+        }
+        r.frames = times.len();
+        r.p50 = times.percentile(0.5);
+        r.p95 = times.percentile(0.95);
+        r.max = times.percentile(1.0);
         r.reflect_ms_p95 = self.reflect.percentile(0.95);
         r.reflect_frames = 0;
         log::info!(

@@ -131,9 +131,7 @@ pub struct GpmdsApp {
     pending_example: Option<usize>,
     accepted_at: Option<(usize, f64)>,
     gp_ms: f64,
-    /// This frame's render-data rebuild: (grid, streamlines) wall time in ms, zeros without one.
-    rebuild_ms: (f64, f64),
-    /// This frame's parts so far (for the bench).
+    /// This frame's parts so far (for the bench); `grid` and `lines` are zero without a rebuild.
     parts: FrameParts,
     gp_update_ms: Option<f32>,
     times: FrameTimes,
@@ -198,7 +196,6 @@ impl GpmdsApp {
             pending_example: None,
             accepted_at: None,
             gp_ms: 0.0,
-            rebuild_ms: (0.0, 0.0),
             parts: FrameParts::default(),
             gp_update_ms: None,
             times: FrameTimes::default(),
@@ -569,7 +566,6 @@ impl GpmdsApp {
             self.times.push(ms);
         }
         self.gp_ms = 0.0;
-        self.rebuild_ms = (0.0, 0.0);
         self.accepted_at = None;
         if let Some(i) = self.pending_example.take() {
             self.load_example(i);
@@ -626,11 +622,8 @@ impl GpmdsApp {
             self.gp_update_ms = Some(self.gp_ms as f32);
         }
         if let Some(b) = self.bench.as_mut() {
-            let (grid, lines) = self.rebuild_ms;
             let parts = FrameParts {
                 gp: self.gp_ms as f32,
-                grid: grid as f32,
-                lines: lines as f32,
                 update: (clock::now_ms() - t_update) as f32,
                 ..self.parts
             };
@@ -1004,7 +997,8 @@ impl GpmdsApp {
         let streamlines = data.lines.len();
         let render_ms = data.build_ms;
         if rebuilt {
-            self.rebuild_ms = (data.grid_ms, data.build_ms - data.grid_ms);
+            self.parts.grid = data.grid_ms as f32;
+            self.parts.lines = (data.build_ms - data.grid_ms) as f32;
         }
         self.parts.shapes = lap.split();
         if display.particles {

@@ -82,15 +82,12 @@ async fn start_on_canvas(runner: &eframe::WebRunner, sink: StatusSink) -> Result
 
 /// Whether the page URL asks for the scripted benchmark (`?bench=draw`).
 fn bench_requested() -> bool {
-    web_sys::window()
-        .and_then(|w| w.location().search().ok())
-        .is_some_and(|q| q.trim_start_matches('?').split('&').any(|kv| kv == "bench=draw"))
+    query_value("bench").as_deref() == Some("draw")
 }
 
 /// The example the URL asks for (`?example=N`, 0-based), if any.
 fn example_requested() -> Option<usize> {
-    let q = web_sys::window()?.location().search().ok()?;
-    q.trim_start_matches('?').split('&').find_map(|kv| kv.strip_prefix("example=")?.parse().ok())
+    query_value("example")?.parse().ok()
 }
 
 /// The value of `key=value` in the page URL's query, if present.
