@@ -672,6 +672,7 @@ impl GpmdsApp {
                 self.feed(Sample { t, x });
             }
             BenchStep::End => self.end_stroke(),
+            BenchStep::Undo => self.undo(),
             BenchStep::Idle => {}
         }
     }

@@ -114,7 +114,8 @@ pub struct StatusReport {
 pub struct BenchReport {
     /// Finished.
     pub done: bool,
-    /// "fill" (building up M), "draw" (measured stroke) or "done".
+    /// "fill" (building up M), "warm" (the unmeasured warm-up stroke), "undo", "begin", "draw" (the
+    /// measured stroke) or "done".
     pub phase: &'static str,
     /// Measured frames (during the drawn stroke).
     pub frames: usize,
@@ -124,6 +125,10 @@ pub struct BenchReport {
     pub p95: Option<f32>,
     /// Maximum, ms.
     pub max: Option<f32>,
+    /// Frames of the unmeasured warm-up stroke (the same stroke, drawn and undone first).
+    pub warmup_frames: usize,
+    /// Frame CPU time p95 of the warm-up stroke, ms: code that V8 has not optimised yet.
+    pub warmup_p95: Option<f32>,
     /// Points in the GP when the measured stroke started.
     pub selected: usize,
     /// Points accepted during the measured stroke.
