@@ -57,11 +57,31 @@ pub fn start() {
     });
 }
 
+/// Creates the canvas's WebGL2 context with the attributes egui needs, before eframe asks for one
+/// (a canvas has one context: eframe's `getContext("webgl2")` then returns this one). The browser's
+/// defaults would give a translucent canvas with 4x multisampling and a depth buffer; egui
+/// anti-aliases its own shapes (feathering), never uses depth, and paints an opaque background. So:
+/// no multisampling, no depth or stencil, opaque. That is the look of the native app (eframe's
+/// native default has no multisampling either) at a fraction of the rasterising and compositing
+/// cost, which matters most where WebGL runs on the CPU (SwiftShader). If WebGL2 is unavailable this
+/// does nothing and eframe falls back as usual.
+fn create_webgl2_context(canvas: &web_sys::HtmlCanvasElement) {
+    let attrs = web_sys::WebGlContextAttributes::new();
+    attrs.set_alpha(false);
+    attrs.set_antialias(false);
+    attrs.set_depth(false);
+    attrs.set_stencil(false);
+    if let Err(e) = canvas.get_context_with_context_options("webgl2", &attrs) {
+        log::warn!("WebGL2 context with gpmds' attributes not created: {}", describe(&e));
+    }
+}
+
 async fn start_on_canvas(runner: &eframe::WebRunner, sink: StatusSink) -> Result<(), String> {
     let canvas = element(CANVAS_ID)
         .ok_or_else(|| format!("no element #{CANVAS_ID} in the page"))?
         .dyn_into::<web_sys::HtmlCanvasElement>()
         .map_err(|_| format!("#{CANVAS_ID} is not a <canvas>"))?;
+    create_webgl2_context(&canvas);
     runner
         .start(
             canvas,
