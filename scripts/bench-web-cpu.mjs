@@ -4,9 +4,10 @@
 //   1. CPU time per drawn frame of each chromium process type (from /proc/<pid>/stat), e.g. how much
 //      the GPU process (SwiftShader rasterising WebGL on the CPU) takes next to the page's renderer;
 //   2. the hypervisor's steal time over the stroke (/proc/stat);
-//   3. with `perf` available (root), the page's main thread from scheduler events: for each busy
-//      period (runs of the thread separated by sleeps > 3 ms, about one per frame) its wall time,
-//      its time on a CPU and its time runnable but waiting for one.
+//   3. with `perf` available (root), from scheduler events on all CPUs: how often and for how long
+//      the page's main thread was preempted (runnable, but switched out for another thread), and
+//      which threads ran while it waited. Frame CPU time in the app is wall time, so this is the
+//      part of it that is not the app's work.
 // Usage: node scripts/bench-web-cpu.mjs [query]   e.g. `off=heat,particles`
 import { spawn, execFileSync } from 'node:child_process';
 import fs from 'node:fs';
@@ -70,26 +71,64 @@ const quantile = (values, q) => {
   return v[Math.min(v.length - 1, Math.max(0, Math.ceil(q * v.length) - 1))];
 };
 
-/** Busy periods of thread `tid` from `perf sched timehist` lines. */
-function busyPeriods(lines, tid) {
-  const periods = [];
-  let cur = null;
-  for (const line of lines) {
-    if (!line.includes(`[${tid}]`)) continue;
-    const m = line.trim().match(/^(\d+\.\d+)\s+\[\d+\]\s+\S+\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)/);
-    if (!m) continue;
-    const [end, wait, delay, run] = [Number(m[1]) * 1000, Number(m[2]), Number(m[3]), Number(m[4])];
-    if (cur && wait > 3) {
-      periods.push(cur);
-      cur = null;
+/** Label ("process type:thread name") of every chromium thread, by tid. */
+function chromiumThreads() {
+  const out = new Map();
+  for (const [pid, type] of chromiumProcesses()) {
+    try {
+      for (const tid of fs.readdirSync(`/proc/${pid}/task`)) {
+        out.set(tid, `${type}:${fs.readFileSync(`/proc/${pid}/task/${tid}/comm`, 'utf8').trim()}`);
+      }
+    } catch {
+      // The process ended meanwhile.
     }
-    if (!cur) cur = { start: end - run, cpu: 0, waiting: 0, end };
-    else cur.waiting += delay;
-    cur.cpu += run;
-    cur.end = end;
   }
-  if (cur) periods.push(cur);
-  return periods.map((p) => ({ wall: p.end - p.start, cpu: p.cpu, waiting: p.waiting })).filter((p) => p.wall > 1.5);
+  return out;
+}
+
+/** `sched_switch` events from `perf script` lines: {cpu, t (ms), prev, state, next, nextComm}. */
+function switches(lines) {
+  const re = /\[(\d+)\]\s+([\d.]+):\s+sched:sched_switch:.*prev_pid=(\d+) .*prev_state=(\S+) ==> next_comm=(.*?) next_pid=(\d+)/;
+  const out = [];
+  for (const line of lines) {
+    const m = line.match(re);
+    if (m) out.push({ cpu: m[1], t: Number(m[2]) * 1000, prev: m[3], state: m[4], nextComm: m[5], next: m[6] });
+  }
+  return out;
+}
+
+/**
+ * Where thread `tid` was preempted: the intervals it spent runnable but off the CPU (switched out in
+ * state R, until switched in again), and the time each other thread ran, on any CPU, inside those
+ * intervals that were longer than 0.5 ms ("idle" is a CPU with nothing to run).
+ */
+function preemptions(events, tid, label) {
+  const intervals = [];
+  let out = null;
+  for (const e of events) {
+    if (e.prev === tid) out = e.state.startsWith('R') ? e.t : null;
+    if (e.next === tid && out !== null) {
+      intervals.push([out, e.t]);
+      out = null;
+    }
+  }
+  const long = intervals.filter(([a, b]) => b - a > 0.5);
+  const running = new Map(); // cpu -> {tid, since}
+  const who = new Map();
+  let k = 0;
+  const credit = (id, a, b) => {
+    for (; k < long.length && long[k][1] <= a; k++);
+    for (let j = k; j < long.length && long[j][0] < b; j++) {
+      const overlap = Math.min(b, long[j][1]) - Math.max(a, long[j][0]);
+      if (overlap > 0) who.set(id, (who.get(id) ?? 0) + overlap);
+    }
+  };
+  for (const e of events) {
+    const r = running.get(e.cpu);
+    if (r) credit(r.name, r.since, e.t);
+    running.set(e.cpu, { name: e.next === '0' ? 'idle' : label(e.next, e.nextComm), since: e.t });
+  }
+  return { intervals, who: [...who].sort((a, b) => b[1] - a[1]) };
 }
 
 const server = await serveDir(path.join(ROOT, 'dist'));
@@ -130,19 +169,31 @@ try {
     if (per >= 0.05) console.log(`  ${type.padEnd(12)} ${per.toFixed(1)} ms CPU per frame`);
   }
   if (perf) {
-    const lines = execFileSync('perf', ['sched', 'timehist', '-i', traceFile], { maxBuffer: 1 << 30 })
+    const names = chromiumThreads();
+    const lines = execFileSync('perf', ['script', '-i', traceFile], {
+      maxBuffer: 1 << 30,
+      stdio: ['ignore', 'pipe', 'ignore'],
+    })
       .toString()
       .split('\n');
-    // The page's renderer is the one whose main thread ran longest.
+    const events = switches(lines);
+    // The page's main thread: the renderer main thread (tid = pid) that was switched in most often.
     const renderers = [...chromiumProcesses()].filter(([, t]) => t === 'renderer').map(([pid]) => pid);
-    const best = renderers
-      .map((pid) => ({ pid, periods: busyPeriods(lines, pid) }))
-      .sort((a, b) => b.periods.reduce((x, p) => x + p.cpu, 0) - a.periods.reduce((x, p) => x + p.cpu, 0))[0];
-    const p = best?.periods ?? [];
-    if (p.length) {
-      const f = (k, q) => quantile(p.map((x) => x[k]), q).toFixed(2);
-      console.log(`renderer main thread: ${p.length} busy periods > 1.5 ms`);
-      for (const k of ['wall', 'cpu', 'waiting']) console.log(`  ${k.padEnd(8)} p50 ${f(k, 0.5)} ms, p95 ${f(k, 0.95)} ms`);
+    const runs = new Map(renderers.map((pid) => [pid, 0]));
+    for (const e of events) if (runs.has(e.next)) runs.set(e.next, runs.get(e.next) + 1);
+    const main = [...runs].sort((a, b) => b[1] - a[1])[0]?.[0];
+    if (main) {
+      const label = (tid, comm) => names.get(tid) ?? `other:${comm}`;
+      const { intervals, who } = preemptions(events, main, label);
+      const lengths = intervals.map(([a, b]) => b - a);
+      const total = lengths.reduce((x, y) => x + y, 0);
+      console.log(
+        `renderer main thread preempted ${intervals.length} times: ${total.toFixed(0)} ms in all, ` +
+          `${(total / frames).toFixed(2)} ms per frame; single preemption p95 ${quantile(lengths, 0.95).toFixed(2)} ms, ` +
+          `max ${Math.max(0, ...lengths).toFixed(1)} ms`,
+      );
+      console.log('  while it waited more than 0.5 ms, these ran (ms, both CPUs):');
+      for (const [name, ms] of who.slice(0, 8)) console.log(`    ${ms.toFixed(1).padStart(8)}  ${name}`);
     }
   } else {
     console.log('(perf not available or not root: no scheduler breakdown)');

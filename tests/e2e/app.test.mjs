@@ -179,7 +179,7 @@ test('?bench=draw replays a drawing session and reports frame-time percentiles',
     if (msg.text().includes('bench=draw')) console.log(msg.text());
   });
   bench.on('pageerror', (err) => pageErrors.push(String(err)));
-  const s = await runBench(bench, server.url, { timeout: 100_000 });
+  const s = await runBench(bench, server.url, { timeout: 240_000 });
   console.log(`bench: ${JSON.stringify(s.bench)}`);
   await bench.screenshot({ path: path.join(ARTIFACTS, 'app-bench.png') });
   await fs.writeFile(path.join(ARTIFACTS, 'bench.json'), JSON.stringify(s.bench, null, 2));
@@ -191,6 +191,8 @@ test('?bench=draw replays a drawing session and reports frame-time percentiles',
   assert.ok(parts.slowest_frames >= 1 && parts.p50.update > 0, `no frame parts: ${JSON.stringify(parts)}`);
   assert.ok(parts.slowest.update <= parts.slowest_cpu, 'the update is part of the frame CPU time');
   assert.ok(s.bench.selected >= 900, `only ${s.bench.selected} selected points before the measured stroke`);
+  assert.equal(s.bench.warmup_frames, s.bench.frames, 'the same stroke is drawn once unmeasured first');
+  assert.equal(typeof s.bench.warmup_p95, 'number', 'warm-up percentile missing');
   assert.equal(s.last_error, null, `last_error: ${s.last_error}`);
 });
 
