@@ -43,6 +43,11 @@ pub fn paint(
     // One textured quad per point (4 vertices) instead of a tessellated anti-aliased circle (~16-32
     // vertices): thousands of points stay cheap to tessellate and upload every frame.
     let mut mesh = Mesh::with_texture(sprite);
+    // Room for every point up front: growing a mesh of thousands of quads vertex by vertex reallocates
+    // and copies it several times a frame.
+    let n = points.len().saturating_sub(from);
+    mesh.reserve_vertices(4 * n);
+    mesh.reserve_triangles(2 * n);
     let clip = painter.clip_rect().expand(4.0);
     let uv = Rect::from_min_max(pos2(0.0, 0.0), pos2(1.0, 1.0));
     let mut dot = |rec: &PointRecord, radius: f32, colour: Color32| {
