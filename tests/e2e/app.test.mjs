@@ -64,6 +64,19 @@ test('the app starts: loading text gone, no error box', async () => {
   assert.equal(await page.locator('#gpmds_error').isVisible(), false, 'error box is visible');
 });
 
+test('the canvas draws into the opaque WebGL2 context the app created (no multisampling, no depth)', async () => {
+  // getContext returns the canvas's existing context: the one created before eframe started.
+  const attrs = await page.evaluate(() => {
+    const gl = document.getElementById('gpmds_canvas').getContext('webgl2');
+    return gl && gl.getContextAttributes();
+  });
+  assert.ok(attrs, 'no WebGL2 context on the canvas');
+  assert.deepEqual(
+    { alpha: attrs.alpha, antialias: attrs.antialias, depth: attrs.depth, stencil: attrs.stencil },
+    { alpha: false, antialias: false, depth: false, stencil: false },
+  );
+});
+
 test('gpmdsStatus() is JSON with the documented fields, and frames advance', async () => {
   const s1 = await status();
   for (const key of ['frames', 'collected', 'selected', 'rejected', 'revision', 'frame_cpu_ms_p95', 'last_error']) {
