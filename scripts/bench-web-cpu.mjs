@@ -113,14 +113,20 @@ function preemptions(events, tid, label) {
     }
   }
   const long = intervals.filter(([a, b]) => b - a > 0.5);
-  const running = new Map(); // cpu -> {tid, since}
+  const running = new Map(); // cpu -> {name, since}
   const who = new Map();
-  let k = 0;
-  const credit = (id, a, b) => {
-    for (; k < long.length && long[k][1] <= a; k++);
-    for (let j = k; j < long.length && long[j][0] < b; j++) {
+  // Credits a run on one CPU from a to b to `name`, for its overlap with the long intervals (which are
+  // disjoint and in order, so the first one ending after `a` is found by bisection).
+  const credit = (name, a, b) => {
+    let lo = 0;
+    for (let hi = long.length; lo < hi; ) {
+      const mid = (lo + hi) >> 1;
+      if (long[mid][1] <= a) lo = mid + 1;
+      else hi = mid;
+    }
+    for (let j = lo; j < long.length && long[j][0] < b; j++) {
       const overlap = Math.min(b, long[j][1]) - Math.max(a, long[j][0]);
-      if (overlap > 0) who.set(id, (who.get(id) ?? 0) + overlap);
+      if (overlap > 0) who.set(name, (who.get(name) ?? 0) + overlap);
     }
   };
   for (const e of events) {

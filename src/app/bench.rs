@@ -14,7 +14,7 @@
 use crate::demonstration::TrainingPair;
 
 use super::frame_parts::{FrameParts, PartsSummary};
-use super::status::{BenchReport, FrameTimes};
+use super::status::{BenchReport, FrameTimes, percentile};
 
 /// Selected points to reach before the measured stroke.
 pub const TARGET_SELECTED: usize = 1000;
@@ -219,15 +219,6 @@ impl Bench {
     pub fn report(&self) -> &BenchReport {
         &self.report
     }
-}
-
-/// Nearest-rank percentile of `values` (as [`FrameTimes::percentile`]), `None` when empty.
-fn percentile(values: &[f32], q: f32) -> Option<f32> {
-    let mut times = FrameTimes::with_capacity(values.len().max(1));
-    for &ms in values {
-        times.push(ms);
-    }
-    times.percentile(q)
 }
 
 #[cfg(test)]

@@ -7,6 +7,7 @@
 use serde::Serialize;
 
 use super::clock;
+use super::status::nearest_rank;
 
 /// Wall time (ms) of the parts of one frame's update. `update` is the whole update; the other parts
 /// are disjoint pieces of it, and `update` minus their sum is everything unlisted (egui layout,
@@ -110,11 +111,6 @@ impl PartsSummary {
         let slowest_cpu = slow.iter().map(|(_, c)| c).sum::<f32>() / n;
         Self { p50: pick(0.5), p95: pick(0.95), slowest, slowest_cpu, slowest_frames: slow.len() }
     }
-}
-
-/// Index of the nearest-rank `q` quantile in a sorted slice of length `n >= 1`.
-fn nearest_rank(n: usize, q: f64) -> usize {
-    ((q * n as f64).ceil() as usize).clamp(1, n) - 1
 }
 
 #[cfg(test)]

@@ -54,18 +54,26 @@ impl FrameTimes {
         self.samples.is_empty()
     }
 
-    /// The `q`-quantile (`q` in [0, 1], clamped) by the nearest-rank rule: the smallest sample `s` with
-    /// at least `ceil(q n)` samples `<= s`. `None` when empty.
+    /// The `q`-quantile of the samples held, see [`percentile`].
     pub fn percentile(&self, q: f32) -> Option<f32> {
-        if self.samples.is_empty() {
-            return None;
-        }
-        let mut sorted = self.samples.clone();
-        sorted.sort_by(f32::total_cmp);
-        let n = sorted.len();
-        let rank = (q.clamp(0.0, 1.0) * n as f32).ceil() as usize;
-        sorted.get(rank.clamp(1, n) - 1).copied()
+        percentile(&self.samples, q)
     }
+}
+
+/// The `q`-quantile (`q` in [0, 1], clamped) of the finite `values` by the nearest-rank rule: the
+/// smallest value `s` with at least `ceil(q n)` values `<= s`. `None` when there is none. O(n log n).
+pub fn percentile(values: &[f32], q: f32) -> Option<f32> {
+    let mut sorted: Vec<f32> = values.iter().copied().filter(|v| v.is_finite()).collect();
+    if sorted.is_empty() {
+        return None;
+    }
+    sorted.sort_by(f32::total_cmp);
+    sorted.get(nearest_rank(sorted.len(), f64::from(q))).copied()
+}
+
+/// Index of the nearest-rank `q` quantile (`q` clamped to [0, 1]) in a sorted slice of length `n >= 1`.
+pub(super) fn nearest_rank(n: usize, q: f64) -> usize {
+    ((q.clamp(0.0, 1.0) * n as f64).ceil() as usize).clamp(1, n) - 1
 }
 
 /// Counters and timings published after every frame.
