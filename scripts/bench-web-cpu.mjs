@@ -7,7 +7,10 @@
 //   3. with `perf` available (root), from scheduler events on all CPUs: how often and for how long
 //      the page's main thread was preempted (runnable, but switched out for another thread), and
 //      which threads ran while it waited. Frame CPU time in the app is wall time, so this is the
-//      part of it that is not the app's work.
+//      part of it that is not the app's work;
+//   4. then, per measured frame (the report's `timeline`, mapped from the page's clock to the kernel's
+//      monotonic clock that perf records with), the main thread's time on a CPU and its time
+//      preempted inside the frame's window.
 // Usage: node scripts/bench-web-cpu.mjs [query]   e.g. `off=heat,particles`
 import { spawn, execFileSync } from 'node:child_process';
 import fs from 'node:fs';
@@ -97,6 +100,47 @@ function switches(lines) {
   return out;
 }
 
+/** Intervals [in, out] (ms) during which thread `tid` was on a CPU. */
+function runIntervals(events, tid) {
+  const out = [];
+  let since = null;
+  for (const e of events) {
+    if (e.prev === tid && since !== null) {
+      out.push([since, e.t]);
+      since = null;
+    }
+    if (e.next === tid) since = e.t;
+  }
+  return out;
+}
+
+/** Total overlap (ms) of the disjoint, ordered `intervals` with [a, b]. O(log n + overlapping). */
+function overlap(intervals, a, b) {
+  let lo = 0;
+  for (let hi = intervals.length; lo < hi; ) {
+    const mid = (lo + hi) >> 1;
+    if (intervals[mid][1] <= a) lo = mid + 1;
+    else hi = mid;
+  }
+  let sum = 0;
+  for (let j = lo; j < intervals.length && intervals[j][0] < b; j++) {
+    sum += Math.max(0, Math.min(b, intervals[j][1]) - Math.max(a, intervals[j][0]));
+  }
+  return sum;
+}
+
+/**
+ * Offset (ms) from the page's `performance.now()` to the kernel's monotonic clock (node's
+ * `process.hrtime`), through the wall clock: both this process and the page know where their clock's
+ * zero lies in Unix time (`performance.timeOrigin`).
+ */
+async function clockOffset(page) {
+  const pageOrigin = await page.evaluate(() => performance.timeOrigin);
+  const t = Number(process.hrtime.bigint()) / 1e6;
+  const unix = performance.timeOrigin + performance.now();
+  return pageOrigin - (unix - t);
+}
+
 /**
  * Where thread `tid` was preempted: the intervals it spent runnable but off the CPU (switched out in
  * state R, until switched in again), and the time each other thread ran, on any CPU, inside those
@@ -115,19 +159,10 @@ function preemptions(events, tid, label) {
   const long = intervals.filter(([a, b]) => b - a > 0.5);
   const running = new Map(); // cpu -> {name, since}
   const who = new Map();
-  // Credits a run on one CPU from a to b to `name`, for its overlap with the long intervals (which are
-  // disjoint and in order, so the first one ending after `a` is found by bisection).
+  // Credits a run on one CPU from a to b to `name`, for its overlap with the long intervals.
   const credit = (name, a, b) => {
-    let lo = 0;
-    for (let hi = long.length; lo < hi; ) {
-      const mid = (lo + hi) >> 1;
-      if (long[mid][1] <= a) lo = mid + 1;
-      else hi = mid;
-    }
-    for (let j = lo; j < long.length && long[j][0] < b; j++) {
-      const overlap = Math.min(b, long[j][1]) - Math.max(a, long[j][0]);
-      if (overlap > 0) who.set(name, (who.get(name) ?? 0) + overlap);
-    }
+    const ms = overlap(long, a, b);
+    if (ms > 0) who.set(name, (who.get(name) ?? 0) + ms);
   };
   for (const e of events) {
     const r = running.get(e.cpu);
@@ -152,7 +187,9 @@ try {
     );
   await phase('draw');
   const perf = hasPerf()
-    ? spawn('perf', ['sched', 'record', '-o', traceFile, '--', 'sleep', '3600'], { stdio: 'ignore' })
+    ? spawn('perf', ['sched', 'record', '-k', 'CLOCK_MONOTONIC', '-o', traceFile, '--', 'sleep', '3600'], {
+        stdio: 'ignore',
+      })
     : null;
   const before = cpuByType();
   const steal0 = stealMs();
@@ -166,6 +203,7 @@ try {
     await new Promise((r) => perf.on('exit', r));
   }
   const s = JSON.parse(await page.evaluate(() => window.gpmdsStatus()));
+  const clock = await clockOffset(page);
   const frames = s.bench.frames;
   console.log(`in-app report: ${frames} frames, frame CPU p50 ${s.bench.p50} ms, p95 ${s.bench.p95} ms`);
   console.log(`measured stroke: ${(wall / 1000).toFixed(1)} s wall, ${(wall / frames).toFixed(1)} ms between frames`);
@@ -200,6 +238,18 @@ try {
       );
       console.log('  while it waited more than 0.5 ms, these ran (ms, both CPUs):');
       for (const [name, ms] of who.slice(0, 8)) console.log(`    ${ms.toFixed(1).padStart(8)}  ${name}`);
+      const onCpu = runIntervals(events, main);
+      const perFrame = s.bench.timeline.map(([start, ms]) => {
+        const [a, b] = [start + clock, start + clock + ms];
+        return { wall: ms, cpu: overlap(onCpu, a, b), preempted: overlap(intervals, a, b) };
+      });
+      const f = (k, q) => quantile(perFrame.map((x) => x[k]), q).toFixed(2);
+      console.log(
+        'per measured frame (its window starts with the update, as long as the frame CPU time the app reported):',
+      );
+      for (const k of ['wall', 'cpu', 'preempted']) {
+        console.log(`  ${k.padEnd(9)} p50 ${f(k, 0.5)} ms, p95 ${f(k, 0.95)} ms, max ${f(k, 1)} ms`);
+      }
     }
   } else {
     console.log('(perf not available or not root: no scheduler breakdown)');

@@ -55,6 +55,8 @@ pub struct Bench {
     reflect: FrameTimes,
     /// Parts of each measured frame, in order.
     parts: Vec<FrameParts>,
+    /// When each measured frame's update began (`clock::now_ms`), in the same order.
+    starts: Vec<f64>,
     /// CPU time of each measured frame, in the same order.
     cpu: Vec<f32>,
     report: BenchReport,
@@ -70,6 +72,7 @@ impl Default for Bench {
             measuring: false,
             reflect: FrameTimes::with_capacity(4096),
             parts: Vec::with_capacity(DRAW_FRAMES + 8),
+            starts: Vec::with_capacity(DRAW_FRAMES + 8),
             cpu: Vec::with_capacity(DRAW_FRAMES + 8),
             report: BenchReport { phase: "fill", ..BenchReport::default() },
             rng: 0x2545_F491_4F6C_DD1D,
@@ -178,11 +181,13 @@ impl Bench {
         }
     }
 
-    /// Records where this frame's update time went, if it fed a sample of the measured stroke (then
-    /// its CPU time arrives with the next tick, so the i-th parts and the i-th CPU time are one frame's).
-    pub fn record_parts(&mut self, parts: FrameParts) {
+    /// Records where this frame's update time went and when the update began (`start_ms`, on
+    /// [`super::clock::now_ms`]), if it fed a sample of the measured stroke (then its CPU time arrives
+    /// with the next tick, so the i-th parts and the i-th CPU time are one frame's).
+    pub fn record_parts(&mut self, parts: FrameParts, start_ms: f64) {
         if self.measuring {
             self.parts.push(parts);
+            self.starts.push(start_ms);
         }
     }
 
@@ -193,6 +198,7 @@ impl Bench {
         r.phase = "done";
         r.done = true;
         r.frames = self.cpu.len();
+        r.timeline = self.starts.iter().zip(&self.cpu).map(|(&t, &ms)| [t, f64::from(ms)]).collect();
         r.p50 = percentile(&self.cpu, 0.5);
         r.p95 = percentile(&self.cpu, 0.95);
         r.max = percentile(&self.cpu, 1.0);
@@ -248,7 +254,7 @@ mod tests {
         assert_eq!(b.tick(None, TARGET_SELECTED), BenchStep::Begin);
         assert_eq!(b.report().selected, TARGET_SELECTED, "M is taken after the undo");
         // The app records every frame's parts; this one fed no sample.
-        b.record_parts(FrameParts { update: -1.0, ..FrameParts::default() });
+        b.record_parts(FrameParts { update: -1.0, ..FrameParts::default() }, -1.0);
         // Measured frame k (k = 1..) spends k ms in the update and k + 100 ms of frame CPU, reported
         // with the next tick: parts and CPU times must pair up frame by frame.
         let mut measured = Vec::new();
@@ -262,7 +268,7 @@ mod tests {
                 BenchStep::End => -1.0, // not a measured frame: ignored
                 other => panic!("unexpected {other:?}"),
             };
-            b.record_parts(FrameParts { update, ..FrameParts::default() });
+            b.record_parts(FrameParts { update, ..FrameParts::default() }, f64::from(update) * 1000.0);
             if update < 0.0 {
                 break;
             }
@@ -275,6 +281,8 @@ mod tests {
         assert_eq!(r.p50, Some(100.0 + (DRAW_FRAMES / 2) as f32), "warm-up frames are not measured");
         assert!(r.parts.slowest_frames > 0);
         assert_eq!(r.parts.slowest.update + 100.0, r.parts.slowest_cpu, "parts and CPU of one frame");
+        assert_eq!(r.timeline.len(), DRAW_FRAMES);
+        assert!(r.timeline.iter().all(|&[t, ms]| ms == t / 1000.0 + 100.0), "start and CPU of one frame");
         assert_eq!(b.tick(None, 0), BenchStep::Idle);
     }
 }

@@ -627,7 +627,7 @@ impl GpmdsApp {
                 update: (clock::now_ms() - t_update) as f32,
                 ..self.parts
             };
-            b.record_parts(parts);
+            b.record_parts(parts, t_update);
         }
         self.frames += 1;
         self.publish();

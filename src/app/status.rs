@@ -145,6 +145,10 @@ pub struct BenchReport {
     pub reflect_ms_p95: Option<f32>,
     /// Frames between an accepted point and the field showing it (0: the same frame).
     pub reflect_frames: u32,
+    /// Each measured frame as `[update start, frame CPU]`, ms: the start on the page's clock
+    /// (`performance.now()`, a little after eframe's frame began), for joining with external traces.
+    /// Empty until done.
+    pub timeline: Vec<[f64; 2]>,
     /// Where the measured frames' update time went.
     pub parts: PartsSummary,
 }
