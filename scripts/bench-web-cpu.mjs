@@ -100,18 +100,28 @@ function switches(lines) {
   return out;
 }
 
-/** Intervals [in, out] (ms) during which thread `tid` was on a CPU. */
-function runIntervals(events, tid) {
-  const out = [];
-  let since = null;
+/**
+ * Thread `tid`'s time line from the switches: the intervals [from, to] (ms) it was on a CPU, and those
+ * it was preempted (switched out in state R, until switched in again). One pass.
+ */
+function threadIntervals(events, tid) {
+  const onCpu = [];
+  const preempted = [];
+  let since = null; // switched in at
+  let out = null; // switched out runnable at
   for (const e of events) {
-    if (e.prev === tid && since !== null) {
-      out.push([since, e.t]);
+    if (e.prev === tid) {
+      if (since !== null) onCpu.push([since, e.t]);
       since = null;
+      out = e.state.startsWith('R') ? e.t : null;
     }
-    if (e.next === tid) since = e.t;
+    if (e.next === tid) {
+      if (out !== null) preempted.push([out, e.t]);
+      out = null;
+      since = e.t;
+    }
   }
-  return out;
+  return { onCpu, preempted };
 }
 
 /** Total overlap (ms) of the disjoint, ordered `intervals` with [a, b]. O(log n + overlapping). */
@@ -142,20 +152,10 @@ async function clockOffset(page) {
 }
 
 /**
- * Where thread `tid` was preempted: the intervals it spent runnable but off the CPU (switched out in
- * state R, until switched in again), and the time each other thread ran, on any CPU, inside those
- * intervals that were longer than 0.5 ms ("idle" is a CPU with nothing to run).
+ * The time each thread ran, on any CPU, while a thread was preempted for more than 0.5 ms
+ * (`intervals`: its preempted intervals; "idle" is a CPU with nothing to run), most first.
  */
-function preemptions(events, tid, label) {
-  const intervals = [];
-  let out = null;
-  for (const e of events) {
-    if (e.prev === tid) out = e.state.startsWith('R') ? e.t : null;
-    if (e.next === tid && out !== null) {
-      intervals.push([out, e.t]);
-      out = null;
-    }
-  }
+function whoRanDuring(events, intervals, label) {
   const long = intervals.filter(([a, b]) => b - a > 0.5);
   const running = new Map(); // cpu -> {name, since}
   const who = new Map();
@@ -169,7 +169,7 @@ function preemptions(events, tid, label) {
     if (r) credit(r.name, r.since, e.t);
     running.set(e.cpu, { name: e.next === '0' ? 'idle' : label(e.next, e.nextComm), since: e.t });
   }
-  return { intervals, who: [...who].sort((a, b) => b[1] - a[1]) };
+  return [...who].sort((a, b) => b[1] - a[1]);
 }
 
 const server = await serveDir(path.join(ROOT, 'dist'));
@@ -203,7 +203,6 @@ try {
     await new Promise((r) => perf.on('exit', r));
   }
   const s = JSON.parse(await page.evaluate(() => window.gpmdsStatus()));
-  const clock = await clockOffset(page);
   const frames = s.bench.frames;
   console.log(`in-app report: ${frames} frames, frame CPU p50 ${s.bench.p50} ms, p95 ${s.bench.p95} ms`);
   console.log(`measured stroke: ${(wall / 1000).toFixed(1)} s wall, ${(wall / frames).toFixed(1)} ms between frames`);
@@ -223,12 +222,13 @@ try {
     const events = switches(lines);
     // The page's main thread: the renderer main thread (tid = pid) that was switched in most often.
     const renderers = [...chromiumProcesses()].filter(([, t]) => t === 'renderer').map(([pid]) => pid);
-    const runs = new Map(renderers.map((pid) => [pid, 0]));
-    for (const e of events) if (runs.has(e.next)) runs.set(e.next, runs.get(e.next) + 1);
-    const main = [...runs].sort((a, b) => b[1] - a[1])[0]?.[0];
+    const switchIns = new Map(renderers.map((pid) => [pid, 0]));
+    for (const e of events) if (switchIns.has(e.next)) switchIns.set(e.next, switchIns.get(e.next) + 1);
+    const main = [...switchIns].sort((a, b) => b[1] - a[1])[0]?.[0];
     if (main) {
       const label = (tid, comm) => names.get(tid) ?? `other:${comm}`;
-      const { intervals, who } = preemptions(events, main, label);
+      const { onCpu, preempted: intervals } = threadIntervals(events, main);
+      const who = whoRanDuring(events, intervals, label);
       const lengths = intervals.map(([a, b]) => b - a);
       const total = lengths.reduce((x, y) => x + y, 0);
       console.log(
@@ -238,7 +238,7 @@ try {
       );
       console.log('  while it waited more than 0.5 ms, these ran (ms, both CPUs):');
       for (const [name, ms] of who.slice(0, 8)) console.log(`    ${ms.toFixed(1).padStart(8)}  ${name}`);
-      const onCpu = runIntervals(events, main);
+      const clock = await clockOffset(page);
       const perFrame = s.bench.timeline.map(([start, ms]) => {
         const [a, b] = [start + clock, start + clock + ms];
         return { wall: ms, cpu: overlap(onCpu, a, b), preempted: overlap(intervals, a, b) };
