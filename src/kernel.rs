@@ -1,4 +1,8 @@
 //! The squared-exponential kernel `k(x, x') = sigma_f^2 exp(-|x - x'|^2 / (2 l^2))` and its cut-off radius.
+//!
+//! Convention: `l` is a length (world units), as in Rasmussen & Williams. The GP-MDS paper writes the
+//! exponent as `-|x - x'|^2 / (2 l)`; its `l` is the square of ours (`l_paper = l^2`), so a paper
+//! setting `l = 0.01` is `length_scale = 0.1` here.
 
 /// Squared-exponential kernel with length scale `l` and signal variance `sigma_f^2`.
 ///

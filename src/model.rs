@@ -11,7 +11,7 @@ use crate::dynamics::{BaseDynamics, Dynamics};
 use crate::error::{Error, Result, ensure_finite, ensure_len};
 use crate::gp::{GaussianProcess, GpParams, GridMeans};
 use crate::guards::GuardParams;
-use crate::modulation::{Modulation, wrap_angle};
+use crate::modulation::Modulation;
 use crate::selection::{Decision, Reason, SelectionParams};
 
 /// Largest theta length (3-D: axis-angle + kappa).
@@ -57,6 +57,69 @@ impl Default for OutlierParams {
     }
 }
 
+/// How a target's rotation picks one of its equivalent values.
+///
+/// A 2-D angle `phi` and `phi + 2 k pi` give the same direction, and a 3-D axis-angle vector `r` and
+/// `(|r| + 2 k pi) r / |r|` the same rotation, but the GP averages the *numbers*: two nearby targets
+/// 3.1 and -3.1 rad (the same direction, almost) average to 0, the opposite one, with a steep ramp
+/// between them. The rule decides which representative enters the training set.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum AngleBranch {
+    /// The principal value (`(-pi, pi]`, 3-D `|r| <= pi`), unless its angle is within
+    /// [`BRANCH_OVERLAP`] of pi and the representative on the other side of the seam (`phi -+ 2 pi`,
+    /// 3-D the flipped axis) is nearer the *local target mean* at `x`: the kernel-weighted mean of the
+    /// training targets near `x` ([`GaussianProcess::local_target_mean_into`]), used when their
+    /// weight `sum_i exp(-|x - x_i|^2 / (2 l^2))` is at least [`BRANCH_MIN_WEIGHT`].
+    ///
+    /// Guarantees: every target's angle is at most `pi + BRANCH_OVERLAP`, so the GP mean, which decays
+    /// to 0 beyond the data and is blended to 0 at the attractor, never turns the flow through more
+    /// than that on its way back to the base flow (a full turn there makes vortices: measured on LASA
+    /// CShape, where an unbounded nearest-neighbour rule put 214 of 217 targets near 2 pi); and
+    /// demonstrations that hover about the seam (moving against `f`, as LASA's Leaf_1 and CShape do at
+    /// their starts) get targets on one side of it instead of +-pi mixed, which the GP would average to
+    /// 0, the opposite direction. A demonstration that really winds past `pi + BRANCH_OVERLAP`
+    /// relative to `f` gets a seam there: the topologically forced place where nearby targets differ by
+    /// 2 pi. O(neighbours).
+    #[default]
+    LocalTargets,
+    /// The representative nearest the GP's posterior mean at `x` (the rule before issue 11). The mean
+    /// decays towards 0 between and beyond the data, so neighbouring targets can end up 2 pi apart.
+    NearestPrediction,
+    /// Always the principal value. Nearby targets on either side of the seam at pi differ by ~2 pi.
+    /// Safe at the data's edge (angles at most pi) but blind to neighbours.
+    Principal,
+}
+
+/// How far past pi a target's rotation angle may go to stay on its neighbours' branch
+/// (see [`AngleBranch::LocalTargets`]). pi / 3 holds the spread of LASA demonstrations about the seam.
+pub const BRANCH_OVERLAP: f64 = std::f64::consts::FRAC_PI_3;
+
+/// Least local-target weight (see [`AngleBranch::LocalTargets`]) that makes neighbours choose a
+/// target's branch: one training point at 2 l (`exp(-2)`), or several farther away.
+pub const BRANCH_MIN_WEIGHT: f64 = 0.135;
+
+/// Newer demonstrations replace conflicting older ones nearby.
+///
+/// When a sample is accepted, the nearest training point of an *earlier* stroke within
+/// `radius * l` of it whose rotation differs from the new target's by more than `min_angle` is
+/// removed (one per accepted sample, reported as [`Decision::pruned`]). Without it, two crossing strokes
+/// put very different targets a few hundredths of `l` apart, and the nearly interpolating GP
+/// (`sigma_n << sigma_f`) answers with ramps and overshoots many radians high around the crossing.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ConflictParams {
+    /// Search radius as a multiple of the length scale `l`, in `(0, 5]`.
+    pub radius: f64,
+    /// Least rotation difference (radians, in `[0, pi]`) that counts as a conflict.
+    pub min_angle: f64,
+}
+
+impl Default for ConflictParams {
+    /// `radius = 0.5` (half a length scale), `min_angle = 60 degrees`.
+    fn default() -> Self {
+        Self { radius: 0.5, min_angle: 60f64.to_radians() }
+    }
+}
+
 /// Everything configurable about a model. Validate with [`ModelSettings::check`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ModelSettings {
@@ -72,6 +135,24 @@ pub struct ModelSettings {
     pub outliers: Option<OutlierParams>,
     /// Velocities below this norm cannot define a rotation (world units / s).
     pub min_speed: f64,
+    /// Samples slower than `rest_ratio |f(x)|` are *at rest* and carry no information (see
+    /// [`crate::selection`]); 0 switches the rule off. In `[0, 1)`.
+    #[serde(default = "default_rest_ratio")]
+    pub rest_ratio: f64,
+    /// Which representative of a target's rotation enters the training set.
+    #[serde(default)]
+    pub branch: AngleBranch,
+    /// Optional replacement of conflicting older points by newer strokes (off by default: it helps
+    /// over the linear base on LASA and on crossing strokes, but hurts over SEDS; EVALUATION.md).
+    #[serde(default)]
+    pub conflicts: Option<ConflictParams>,
+}
+
+/// The default [`ModelSettings::rest_ratio`] (sessions saved before it existed load with it).
+pub const DEFAULT_REST_RATIO: f64 = 0.2;
+
+fn default_rest_ratio() -> f64 {
+    DEFAULT_REST_RATIO
 }
 
 impl Default for ModelSettings {
@@ -83,6 +164,9 @@ impl Default for ModelSettings {
             budget: None,
             outliers: None,
             min_speed: 1e-6,
+            rest_ratio: DEFAULT_REST_RATIO,
+            branch: AngleBranch::LocalTargets,
+            conflicts: None,
         }
     }
 }
@@ -121,6 +205,22 @@ impl ModelSettings {
                 what: "min_speed",
                 value: self.min_speed,
                 allowed: "finite and > 0",
+            });
+        }
+        if let Some(c) = self.conflicts
+            && !(c.radius > 0.0 && c.radius <= 5.0 && (0.0..=std::f64::consts::PI).contains(&c.min_angle))
+        {
+            return Err(Error::OutOfRange {
+                what: "conflict radius",
+                value: c.radius,
+                allowed: "radius in (0, 5], min_angle in [0, pi]",
+            });
+        }
+        if !(0.0..1.0).contains(&self.rest_ratio) {
+            return Err(Error::OutOfRange {
+                what: "rest_ratio",
+                value: self.rest_ratio,
+                allowed: "0 <= rest_ratio < 1",
             });
         }
         Ok(self)
@@ -170,6 +270,9 @@ pub struct GpMds {
     /// Insertion sequence number of each GP row (for age-based pruning).
     ages: Vec<u64>,
     next_age: u64,
+    /// The stroke each GP row came from (conflict replacement), and the current stroke's number.
+    strokes: Vec<u64>,
+    stroke: u64,
     /// Recent targets of the current stroke (outlier test).
     recent: VecDeque<[f64; MAX_THETA]>,
     revision: u64,
@@ -188,6 +291,8 @@ impl GpMds {
             gp,
             ages: Vec::new(),
             next_age: 0,
+            strokes: Vec::new(),
+            stroke: 0,
             recent: VecDeque::new(),
             revision: 0,
         })
@@ -235,6 +340,7 @@ impl GpMds {
     /// Starts a new stroke: clears the outlier test's neighbourhood.
     pub fn begin_stroke(&mut self) {
         self.recent.clear();
+        self.stroke += 1;
     }
 
     /// Ends a stroke (or any batch of insertions, such as a load): re-solves the GP weights canonically
@@ -274,7 +380,8 @@ impl GpMds {
 
     /// Offers one demonstrated sample `(x, xdot)`; it enters the GP if the current model predicts it
     /// badly (see [`crate::selection`]). Returns the decision record. Cost: O(neighbours) for the
-    /// decision, plus O(M^2) when accepted (O(M^2) more when the budget prunes). Errors (wrong length,
+    /// decision, plus O(M^2) when accepted (O(M^2) more when a conflicting point is replaced or the budget
+    /// prunes: at most one removal per call). Errors (wrong length,
     /// non-finite values, numerical failure) leave the model unchanged.
     pub fn offer(&mut self, x: &[f64], xdot: &[f64]) -> Result<Decision> {
         let d = self.base.dim();
@@ -291,16 +398,15 @@ impl GpMds {
         if self.modulation.theta_from_pair(&f, xdot, self.settings.min_speed, &mut target[..n]).is_err() {
             return Ok(Decision::rejected(Reason::CannotCompare));
         }
+        if is_at_rest(&f, xdot, self.settings.rest_ratio) {
+            return Ok(Decision::rejected(Reason::AtRest));
+        }
         if self.settings.selection.direction_only {
             target[n - 1] = 0.0;
         }
         let mut predicted = [0.0; MAX_THETA];
         self.raw_theta(x, &mut predicted[..n])?;
-        if self.modulation == Modulation::Planar {
-            // The representative of phi closest to the prediction: continuous along strokes and with
-            // earlier data, so neighbouring targets never differ by 2 pi.
-            target[0] = predicted[0] + wrap_angle(target[0] - predicted[0]);
-        }
+        self.choose_branch(x, &mut target[..n], &predicted[..n])?;
         let j1 = (target[n - 1] - predicted[n - 1]).abs() / (1.0 + target[n - 1]);
         let j2 = self.modulation.rotation_distance(&target[..n], &predicted[..n])?;
         if self.is_outlier(&target) {
@@ -312,12 +418,60 @@ impl GpMds {
         if !reason.accepts() {
             return Ok(Decision { accepted: false, j1, j2, reason, pruned: None });
         }
-        let pruned = self.make_room(x)?;
-        self.gp.add_sample(x, &target[..n])?;
+        let pruned = match self.conflicting_point(x, &target[..n])? {
+            Some(i) => {
+                self.remove_point(i)?;
+                Some(i)
+            }
+            None => self.make_room(x)?,
+        };
+        self.push_trained(x, &target[..n])?;
+        Ok(Decision { accepted: true, j1, j2, reason, pruned })
+    }
+
+    /// Moves `target`'s rotation to the representative [`ModelSettings::branch`] asks for; `predicted`
+    /// is the GP mean at `x`. O(neighbours).
+    fn choose_branch(&self, x: &[f64], target: &mut [f64], predicted: &[f64]) -> Result<()> {
+        match self.settings.branch {
+            AngleBranch::Principal => Ok(()),
+            AngleBranch::NearestPrediction => self.modulation.nearest_representative(target, predicted),
+            AngleBranch::LocalTargets => {
+                let mut local = [0.0; MAX_THETA];
+                let n = target.len();
+                if self.gp.local_target_mean_into(x, &mut local[..n])? >= BRANCH_MIN_WEIGHT {
+                    self.modulation.nearest_bounded_representative(target, &local[..n], BRANCH_OVERLAP)?;
+                }
+                Ok(())
+            }
+        }
+    }
+
+    /// The training point [`ModelSettings::conflicts`] replaces with a new target at `x`, if any.
+    /// O(M D).
+    fn conflicting_point(&self, x: &[f64], target: &[f64]) -> Result<Option<usize>> {
+        let Some(c) = self.settings.conflicts else { return Ok(None) };
+        let r2 = (c.radius * self.settings.gp.length_scale).powi(2);
+        let mut best: Option<(f64, usize)> = None;
+        for i in 0..self.gp.len() {
+            let d2 = crate::kernel::sq_dist(x, self.gp.input(i));
+            if d2 > r2 || self.strokes[i] == self.stroke || best.is_some_and(|(b, _)| b <= d2) {
+                continue;
+            }
+            if self.modulation.rotation_distance(target, self.gp.target(i))? > c.min_angle {
+                best = Some((d2, i));
+            }
+        }
+        Ok(best.map(|(_, i)| i))
+    }
+
+    /// Appends a training point of the current stroke. O(M^2).
+    fn push_trained(&mut self, x: &[f64], theta: &[f64]) -> Result<()> {
+        self.gp.add_sample(x, theta)?;
         self.ages.push(self.next_age);
+        self.strokes.push(self.stroke);
         self.next_age += 1;
         self.bump();
-        Ok(Decision { accepted: true, j1, j2, reason, pruned })
+        Ok(())
     }
 
     fn remember(&mut self, target: [f64; MAX_THETA]) {
@@ -375,6 +529,7 @@ impl GpMds {
     pub fn remove_point(&mut self, i: usize) -> Result<()> {
         self.gp.remove_sample(i)?;
         self.ages.remove(i);
+        self.strokes.remove(i);
         self.bump();
         Ok(())
     }
@@ -385,6 +540,7 @@ impl GpMds {
         if len < self.gp.len() {
             self.gp.truncate(len);
             self.ages.truncate(len);
+            self.strokes.truncate(len);
             self.bump();
         }
     }
@@ -397,11 +553,7 @@ impl GpMds {
 
     /// Adds a training point directly, bypassing selection (used when loading a saved model).
     pub fn insert_trained(&mut self, x: &[f64], theta: &[f64]) -> Result<()> {
-        self.gp.add_sample(x, theta)?;
-        self.ages.push(self.next_age);
-        self.next_age += 1;
-        self.bump();
-        Ok(())
+        self.push_trained(x, theta)
     }
 
     /// Replaces the GP hyperparameters (refactor, O(M^3 / 3)); unchanged on error.
@@ -469,6 +621,13 @@ impl GpMds {
     }
 }
 
+/// Whether a demonstrated velocity is too slow, relative to the base velocity there, to tell a
+/// direction: `|xdot| < ratio |f(x)|` (never with `ratio = 0`). O(D).
+fn is_at_rest(f: &[f64], xdot: &[f64], ratio: f64) -> bool {
+    let norm = |v: &[f64]| v.iter().map(|c| c * c).sum::<f64>().sqrt();
+    norm(xdot) < ratio * norm(f)
+}
+
 impl Dynamics for GpMds {
     fn dim(&self) -> usize {
         self.base.dim()
@@ -495,3 +654,6 @@ impl Dynamics for GpMds {
 
 #[cfg(test)]
 mod tests;
+
+#[cfg(test)]
+mod branch_tests;

@@ -160,6 +160,10 @@ pub fn apply_2d(theta: Theta2, f: [f64; 2]) -> [f64; 2] {
     [g * (c * f[0] - s * f[1]), g * (s * f[0] + c * f[1])]
 }
 
+fn norm_n(v: &[f64]) -> f64 {
+    v.iter().map(|c| c * c).sum::<f64>().sqrt()
+}
+
 fn dot3(a: [f64; 3], b: [f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
@@ -387,6 +391,76 @@ impl Modulation {
                 [theta_pred[0], theta_pred[1], theta_pred[2]],
             ),
         })
+    }
+
+    /// Replaces `theta`'s rotation by its equivalent representative nearest `reference`'s rotation
+    /// (kappa untouched), so that averaging the two never mixes branches:
+    ///
+    /// * 2-D: `phi + 2 k pi` nearest `phi_ref`, i.e. `phi_ref + wrap_angle(phi - phi_ref)`: the result
+    ///   lies within pi of the reference.
+    /// * 3-D: with `r = a u` (`a = |r|`, `|u| = 1`) the representatives of the same rotation are
+    ///   `(a + 2 k pi) u` (`k = -1` flips the axis: `-(2 pi - a) u`); the one nearest `r_ref` in the
+    ///   Euclidean norm has `a + 2 k pi` nearest `u . r_ref`. `r = 0` (the identity, axis undefined)
+    ///   is left as it is.
+    ///
+    /// The rotation `R(theta)` is unchanged up to rounding. Errors: [`Error::DimensionMismatch`] on
+    /// wrong lengths. Cost O(1).
+    ///
+    /// ```
+    /// use gpmds::modulation::Modulation;
+    /// let mut theta = [-3.1, 0.2];
+    /// Modulation::Planar.nearest_representative(&mut theta, &[3.0, 0.0]).unwrap();
+    /// assert!((theta[0] - (std::f64::consts::TAU - 3.1)).abs() < 1e-12 && theta[1] == 0.2);
+    /// ```
+    pub fn nearest_representative(self, theta: &mut [f64], reference: &[f64]) -> Result<()> {
+        ensure_len("theta", theta, self.theta_len())?;
+        ensure_len("reference theta", reference, self.theta_len())?;
+        match self {
+            Self::Planar => theta[0] = reference[0] + wrap_angle(theta[0] - reference[0]),
+            Self::Spatial => {
+                let r = [theta[0], theta[1], theta[2]];
+                let a = norm3(r);
+                if a > 0.0 && a.is_finite() {
+                    let u = scale3(r, 1.0 / a);
+                    let along = dot3(u, [reference[0], reference[1], reference[2]]);
+                    let k = ((along - a) / TAU).round();
+                    if k != 0.0 && k.is_finite() {
+                        theta[..3].copy_from_slice(&scale3(u, a + k * TAU));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Like [`Modulation::nearest_representative`] but only among the representatives whose rotation
+    /// angle stays within `pi + overlap` (`overlap` in `[0, pi)`): in 2-D `|phi| <= pi + overlap`, in
+    /// 3-D `|r| <= pi + overlap`. A principal `theta` (from [`Modulation::theta_from_pair`]) thus keeps
+    /// its value unless its angle is within `overlap` of pi, where the representative on the other
+    /// side of the seam (`phi - 2 pi sign(phi)`, 3-D `-(2 pi - |r|) r / |r|`) is taken if it is nearer
+    /// `reference`. Errors: [`Error::DimensionMismatch`]. Cost O(1).
+    pub fn nearest_bounded_representative(
+        self,
+        theta: &mut [f64],
+        reference: &[f64],
+        overlap: f64,
+    ) -> Result<()> {
+        ensure_len("theta", theta, self.theta_len())?;
+        ensure_len("reference theta", reference, self.theta_len())?;
+        let rot = self.theta_len() - 1;
+        let angle = norm_n(&theta[..rot]);
+        if !(angle > PI - overlap && angle.is_finite()) {
+            return Ok(());
+        }
+        // The other side of the seam: the same rotation, angle 2 pi - |r|, the opposite axis.
+        let flip = (angle - TAU) / angle;
+        let distance = |t: &[f64], s: f64| -> f64 {
+            t[..rot].iter().zip(&reference[..rot]).map(|(a, b)| (s * a - b).powi(2)).sum()
+        };
+        if TAU - angle <= PI + overlap && distance(theta, flip) < distance(theta, 1.0) {
+            theta[..rot].iter_mut().for_each(|v| *v *= flip);
+        }
+        Ok(())
     }
 
     fn check_lens(self, theta: &[f64], a: &[f64], b: &[f64]) -> Result<()> {

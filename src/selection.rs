@@ -7,6 +7,19 @@
 //! * angle error `J2 = min_k |phi - phi_hat + 2 k pi|` (3-D: the angle of `R_hat^T R`).
 //!
 //! The candidate enters the GP if `J1 > J1_max` or `J2 > J2_max` (each test can be switched off).
+//!
+//! **Samples at rest.** Before either test, a sample slower than `rest_ratio |f(x)|`
+//! ([`crate::model::ModelSettings::rest_ratio`], default 0.3) is rejected as [`Reason::AtRest`] and
+//! contributes nothing, neither angle nor speed, and `J1`, `J2` are not computed for it. Such samples
+//! are where a demonstration starts or stops (LASA's start at rest) or where the pen pauses: their
+//! direction is noise, and `1 + kappa -> 0` makes `J1` unbounded, so the seed's criterion would select
+//! nearly all of them and plant slow zones with random directions exactly where demonstrations begin.
+//! A first-order system cannot reproduce a start from rest anyway (its speed is a function of `x`), so
+//! nothing is lost for reproduction; speed-ups and slow-downs down to `rest_ratio` times the base speed
+//! are still learned. Set `rest_ratio = 0` to recover the seed's rule.
+//!
+//! **Angle branch.** `J2` is a wrapped distance and cannot see which of the equal angles
+//! `phi + 2 k pi` a target holds; the model chooses it by [`crate::model::AngleBranch`] before judging.
 
 use serde::{Deserialize, Serialize};
 
@@ -78,6 +91,8 @@ pub enum Reason {
     CannotCompare,
     /// Rejected: inconsistent with its stroke neighbours.
     Outlier,
+    /// Rejected: slower than `rest_ratio |f(x)|`, too slow to tell a direction (a pen at rest).
+    AtRest,
 }
 
 impl Reason {
@@ -100,6 +115,7 @@ impl Reason {
             Reason::NearAttractor => "rejected: too close to the attractor",
             Reason::CannotCompare => "rejected: speed too small to compare directions",
             Reason::Outlier => "rejected: outlier against its stroke neighbours",
+            Reason::AtRest => "rejected: at rest (too slow against the flow to tell a direction)",
         }
     }
 }
@@ -115,7 +131,8 @@ pub struct Decision {
     pub j2: f64,
     /// Why.
     pub reason: Reason,
-    /// Index of a training point removed to respect the budget, if any.
+    /// Index of a training point removed, if any: a conflicting point of an earlier stroke replaced by
+    /// this one, or the point the budget pruned.
     pub pruned: Option<usize>,
 }
 

@@ -509,6 +509,35 @@ impl GaussianProcess {
         Ok(influence)
     }
 
+    /// Kernel-weighted mean of the training *targets* near `x` (a Nadaraya–Watson average, not the GP
+    /// posterior): `mean = sum_i k_i y_i / sum_i k_i` with `k_i = k(x, x_i) / sigma_f^2` over the
+    /// training points within the cut-off radius; returns the weight `sum_i k_i` (0 and `mean` all
+    /// zeros when no point is that close). Unlike the posterior mean it does not decay towards the zero
+    /// prior between or beyond the data, so it tells which values the data *near* `x` hold: the model
+    /// uses it to pick consistent angle branches. O(neighbours * (D + P)), no allocation.
+    pub fn local_target_mean_into(&self, x: &[f64], mean: &mut [f64]) -> Result<f64> {
+        ensure_len("GP input", x, self.input_dim)?;
+        ensure_len("GP local mean output", mean, self.output_dim)?;
+        mean.fill(0.0);
+        let mut weight = 0.0;
+        let r2 = self.index.cell() * self.index.cell();
+        let scale = self.kernel.exponent_scale();
+        self.index.for_each_near(x, |i| {
+            let d2 = crate::kernel::sq_dist(x, self.input(i));
+            if d2 <= r2 {
+                let k = (d2 * scale).exp();
+                for (m, y) in mean.iter_mut().zip(self.target(i)) {
+                    *m += k * y;
+                }
+                weight += k;
+            }
+        });
+        if weight > 0.0 {
+            mean.iter_mut().for_each(|m| *m /= weight);
+        }
+        Ok(weight)
+    }
+
     /// Exact predictions at many points (row-major N x D). O(N M^2).
     pub fn predict_batch(&self, xs: &[f64]) -> Result<Vec<Prediction>> {
         if !xs.len().is_multiple_of(self.input_dim) {

@@ -51,8 +51,10 @@ fn the_flow_bends_along_a_stroke_and_is_unchanged_far_away_and_at_the_attractor(
 #[test]
 fn no_equilibrium_but_the_attractor_after_random_strokes() {
     let base = BaseDynamics::Preset(PresetDynamics::new(Preset::SCurve, [0.0, 0.0]).unwrap());
-    let mut model = GpMds::new(base.clone(), ModelSettings::default()).unwrap();
-    // Strokes opposing the flow and crawling (kappa ~ -0.95) as adversarial inputs.
+    // Strokes opposing the flow and crawling (kappa ~ -0.95) as adversarial inputs; the rest rule
+    // would skip them (see `crawling_samples_are_at_rest_and_change_nothing`), so it is off here.
+    let settings = ModelSettings { rest_ratio: 0.0, ..ModelSettings::default() };
+    let mut model = GpMds::new(base.clone(), settings).unwrap();
     let mut seed = 12345u64;
     let mut rand = || {
         seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
@@ -145,38 +147,6 @@ fn direction_only_learns_no_speed_change() {
 }
 
 #[test]
-fn targets_stay_continuous_along_a_circling_stroke() {
-    // A spiral far from the attractor: the demonstrated direction turns through 2 pi relative to f per
-    // loop; loops are 4 l apart so the second does not overlap the first.
-    let settings = ModelSettings {
-        selection: SelectionParams { j2_max: Some(0.05), ..SelectionParams::default() },
-        ..ModelSettings::default()
-    };
-    let base = BaseDynamics::Linear(LinearDynamics::planar(1.0, 0.0, [-5.0, 0.0]).unwrap());
-    let mut model = GpMds::new(base, settings).unwrap();
-    let mut last: Option<f64> = None;
-    let mut total_turn = 0.0;
-    for k in 0..400 {
-        let a = 2.2 * std::f64::consts::TAU * k as f64 / 400.0;
-        let r = 0.3 + 0.4 * a / std::f64::consts::TAU;
-        let x = [r * a.cos(), r * a.sin()];
-        let v = [-a.sin(), a.cos()];
-        let before = model.len();
-        model.offer(&x, &v).unwrap();
-        if model.len() > before {
-            let phi = model.training_point(model.len() - 1).1[0];
-            if let Some(prev) = last {
-                assert!((phi - prev).abs() < 1.0, "jump {prev} -> {phi} at step {k}");
-                total_turn += phi - prev;
-            }
-            last = Some(phi);
-        }
-    }
-    // 2.2 turns of the spiral, one accepted sample after another: the unwrapped angle keeps growing.
-    assert!(total_turn > 1.8 * std::f64::consts::TAU, "turned {total_turn}");
-}
-
-#[test]
 fn three_dimensional_model_learns_a_rotation() {
     let base = BaseDynamics::Linear(
         LinearDynamics::new(vec![-1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, -1.0], vec![0.0; 3]).unwrap(),
@@ -230,4 +200,26 @@ fn modulation_grid_matches_point_queries() {
             assert!((grid.influence[k] - infl).abs() <= 4.0 * bound + 1e-12);
         }
     }
+}
+
+#[test]
+fn crawling_samples_are_at_rest_and_change_nothing() {
+    let mut model = GpMds::new(linear(), ModelSettings::default()).unwrap();
+    let x = [0.6, 0.2];
+    let f = model.base().velocity(&x);
+    // 15 % of the base speed, in a random direction: at rest under the default ratio 0.2.
+    let d = model.offer(&x, &[0.15 * f[1], -0.15 * f[0]]).unwrap();
+    assert_eq!(d.reason, Reason::AtRest);
+    assert!(!d.accepted && d.j1.is_nan() && d.j2.is_nan());
+    assert_eq!((model.len(), model.revision()), (0, 0));
+    // 25 % is a slow-down to learn.
+    let d = model.offer(&x, &[0.25 * f[1], -0.25 * f[0]]).unwrap();
+    assert!(d.accepted, "{d:?}");
+    assert!((model.training_point(0).1[1] + 0.75).abs() < 1e-12);
+    // The seed's rule (ratio 0) takes the crawling sample and learns kappa ~ -0.85 from it.
+    let seed = ModelSettings { rest_ratio: 0.0, ..ModelSettings::default() };
+    let mut model = GpMds::new(linear(), seed).unwrap();
+    assert!(model.offer(&x, &[0.15 * f[1], -0.15 * f[0]]).unwrap().accepted);
+    assert!(ModelSettings { rest_ratio: 1.0, ..ModelSettings::default() }.check().is_err());
+    assert!(ModelSettings { rest_ratio: f64::NAN, ..ModelSettings::default() }.check().is_err());
 }

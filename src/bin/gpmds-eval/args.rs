@@ -14,6 +14,8 @@ usage: gpmds-eval --lasa DIR [--shape NAME]... [--base linear|seds] [--out DIR]
   --out DIR       output folder for summary.md, summary.csv and <shape>.png (default: report)
   --horizon F     rollout horizon as a multiple of each demonstration's duration (default 1)
   --length-scale L  GP length scale in normalised units (data / 50; default 0.2)
+  --rest-ratio R  samples slower than R |f(x)| are at rest and skipped (default: the crate's, 0 = off)
+  --branch RULE   angle branch rule: local (default), prediction (before issue 11) or principal
   --no-plots      skip the PNG figures
   -h, --help      show this text";
 
@@ -53,6 +55,10 @@ pub struct Args {
     pub horizon: f64,
     /// GP length scale override (normalised units).
     pub length_scale: Option<f64>,
+    /// Rest-ratio override ([`gpmds::model::ModelSettings::rest_ratio`]).
+    pub rest_ratio: Option<f64>,
+    /// Angle-branch rule override.
+    pub branch: Option<gpmds::model::AngleBranch>,
 }
 
 /// What the command line asked for.
@@ -75,6 +81,8 @@ pub fn parse(args: impl IntoIterator<Item = std::ffi::OsString>) -> Result<Comma
     let mut plots = true;
     let mut horizon = 1.0;
     let mut length_scale = None;
+    let mut rest_ratio = None;
+    let mut branch = None;
     let text = |v: std::ffi::OsString, what: &str| {
         v.into_string().map_err(|v| format!("{what} is not valid UTF-8: {}", v.to_string_lossy()))
     };
@@ -105,6 +113,27 @@ pub fn parse(args: impl IntoIterator<Item = std::ffi::OsString>) -> Result<Comma
                     _ => return Err(format!("--length-scale expects a positive number, got `{v}`")),
                 };
             }
+            Long("rest-ratio") => {
+                let v = text(parser.value().map_err(|e| e.to_string())?, "--rest-ratio")?;
+                rest_ratio = match v.parse::<f64>() {
+                    Ok(r) if (0.0..1.0).contains(&r) => Some(r),
+                    _ => return Err(format!("--rest-ratio expects a number in [0, 1), got `{v}`")),
+                };
+            }
+            Long("branch") => {
+                use gpmds::model::AngleBranch;
+                let v = text(parser.value().map_err(|e| e.to_string())?, "--branch")?;
+                branch = Some(match v.as_str() {
+                    "local" => AngleBranch::LocalTargets,
+                    "prediction" => AngleBranch::NearestPrediction,
+                    "principal" => AngleBranch::Principal,
+                    other => {
+                        return Err(format!(
+                            "unknown branch rule `{other}`: expected `local`, `prediction` or `principal`"
+                        ));
+                    }
+                });
+            }
             Long("horizon") => {
                 let v = text(parser.value().map_err(|e| e.to_string())?, "--horizon")?;
                 horizon = match v.parse::<f64>() {
@@ -120,7 +149,7 @@ pub fn parse(args: impl IntoIterator<Item = std::ffi::OsString>) -> Result<Comma
     if shapes.is_empty() {
         shapes = SHAPE_NAMES.iter().map(|s| (*s).to_owned()).collect();
     }
-    Ok(Command::Run(Args { lasa, shapes, base, out, plots, horizon, length_scale }))
+    Ok(Command::Run(Args { lasa, shapes, base, out, plots, horizon, length_scale, rest_ratio, branch }))
 }
 
 #[cfg(test)]
@@ -152,6 +181,8 @@ mod tests {
         assert!(run(&["--lasa", "x", "--frobnicate"]).is_err());
         assert!(run(&["--lasa"]).is_err());
         assert!(run(&["--lasa", "x", "--horizon", "-1"]).unwrap_err().contains("positive"));
+        assert!(run(&["--lasa", "x", "--rest-ratio", "1"]).unwrap_err().contains("[0, 1)"));
+        assert!(run(&["--lasa", "x", "--branch", "nearest"]).unwrap_err().contains("unknown branch"));
         assert_eq!(run(&["-h"]), Ok(Command::Help));
     }
 }

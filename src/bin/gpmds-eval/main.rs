@@ -52,6 +52,12 @@ fn settings(a: &args::Args) -> Result<CheckedEvalParams, String> {
     if let Some(l) = a.length_scale {
         model.gp.length_scale = l;
     }
+    if let Some(r) = a.rest_ratio {
+        model.rest_ratio = r;
+    }
+    if let Some(b) = a.branch {
+        model.branch = b;
+    }
     EvalParams { base, model, horizon_factor: a.horizon, ..defaults }.check().map_err(|e| e.to_string())
 }
 
