@@ -13,17 +13,31 @@
 //!    sample is offered to [`GpMds::offer`] in time order (collected), the selection keeps some (selected);
 //! 3. [`score`]: Vrmse and e_dot on *all* samples; each demonstration is reproduced by an RK4
 //!    [`rollout`] from `x_{k,0}` with the demonstration's mean time step `dt_k`, horizon
-//!    `horizon_factor * T_k` (`T_k` its duration), stopping in the ball `|x - x*| <= reach_radius`;
-//!    DTWD = `dtw_distance(reproduction, demonstration) / N_k`, the mean aligned point distance (data
-//!    units); SEA = [`swept_error_area`] between the demonstration and the reproduction *at the same
-//!    times* `t_0 + i dt_k`, `i < N_k` (a reproduction that stopped early is held at its last point);
-//!    each metric is averaged over the demonstrations.
+//!    `horizon_factor * T_k` (`T_k` its duration; 3 by default), stopping in the ball
+//!    `|x - x*| <= reach_radius`; the fair reach criterion of [`reach`] (time to reach / `T_k`, reached
+//!    within `fair_factor * T_k`); DTWD = `dtw_distance(reproduction, demonstration) / N_k` over the
+//!    reproduction *up to reaching* (or to the horizon), the mean aligned point distance (data units);
+//!    SEA = [`swept_error_area`] between the demonstration and the reproduction *at the same times*
+//!    `t_0 + i dt_k`, `i < N_k` (a reproduction that stopped early is held at its last point); each
+//!    metric is averaged over the demonstrations;
+//! 4. [`displaced`] (optional, [`EvalParams::displaced`]): convergence from starts around the
+//!    demonstration starts and on a grid, with counts of cycles, stalls and too-slow starts;
+//! 5. [`heldout`] (separate, costly): SEDS from all demonstrations but one, GP-MDS from that one.
 //!
 //! No clock is read here (the core runs in browsers): callers time [`fit_base`] and [`train_gpmds`].
 
+pub mod displaced;
+pub mod heldout;
+pub mod reach;
 mod table;
 
-pub use table::{MEAN_LABEL, ShapeRow, csv_header, markdown_table, mean_row};
+pub use displaced::{Convergence, DisplacedParams, Fate, FateCounts, Integrator};
+pub use heldout::{HeldOutRun, HeldOutSummary, held_out};
+pub use reach::ReachStats;
+pub use table::{
+    DisplacedRow, HeldOutRow, MEAN_LABEL, ShapeRow, Targets, convergence_table, csv_header, held_out_table,
+    markdown_table, mean_row, reach_table, targets,
+};
 
 use crate::dynamics::{BaseDynamics, Dynamics, LinearDynamics};
 use crate::error::{Error, Result};
@@ -62,12 +76,18 @@ pub struct EvalParams {
     pub reach_radius: f64,
     /// Rollout horizon as a multiple of the demonstration's duration (finite, > 0).
     pub horizon_factor: f64,
+    /// A reproduction reaches *fairly* if it reaches within this multiple of the demonstration's
+    /// duration (finite, > 0; see [`reach`]).
+    pub fair_factor: f64,
+    /// The displaced-start protocol run by [`assess`] (`None`: skipped).
+    pub displaced: Option<DisplacedParams>,
 }
 
 impl Default for EvalParams {
     /// The setting used for the LASA evaluation (see EVALUATION.md): linear base with rate 1.5,
     /// [`ModelSettings::default`] except the length scale l = 0.2 (10 mm at `scale = 50`), every 5th
-    /// sample, reach radius 1, horizon = the demonstration's duration.
+    /// sample, reach radius 1, horizon and fair factor 3x the demonstration's duration, the
+    /// displaced-start protocol with [`DisplacedParams::default`].
     fn default() -> Self {
         let defaults = ModelSettings::default();
         Self {
@@ -76,7 +96,9 @@ impl Default for EvalParams {
             scale: 50.0,
             subsample: 5,
             reach_radius: 1.0,
-            horizon_factor: 1.0,
+            horizon_factor: 3.0,
+            fair_factor: 3.0,
+            displaced: Some(DisplacedParams::default()),
         }
     }
 }
@@ -113,6 +135,10 @@ impl EvalParams {
         positive("evaluation scale", self.scale)?;
         positive("reach radius", self.reach_radius)?;
         positive("horizon factor", self.horizon_factor)?;
+        positive("fair reach factor", self.fair_factor)?;
+        if let Some(d) = &self.displaced {
+            d.check()?;
+        }
         if self.subsample == 0 {
             return Err(Error::OutOfRange { what: "subsample", value: 0.0, allowed: ">= 1" });
         }
@@ -219,6 +245,10 @@ pub struct Reproduction {
     pub points: Vec<[f64; 2]>,
     /// Why the rollout stopped ([`Outcome::Reached`] = entered the reach ball).
     pub outcome: Outcome,
+    /// Time at which it stopped (the time to reach if it reached), seconds.
+    pub time: f64,
+    /// The reproduced demonstration's duration `T_k`, seconds.
+    pub duration: f64,
 }
 
 /// Metrics of one system on a set of demonstrations (means over the demonstrations).
@@ -232,16 +262,24 @@ pub struct Scores {
     pub dtwd: f64,
     /// Swept error area, data units².
     pub sea: f64,
-    /// Reproductions that reached the attractor ball.
-    pub reached: usize,
-    /// Reproductions run (one per demonstration).
-    pub rollouts: usize,
+    /// Reach counts and times of the reproductions (one per demonstration).
+    pub reach: ReachStats,
 }
 
 impl Scores {
+    /// Reproductions that reached the attractor ball within the horizon.
+    pub fn reached(&self) -> usize {
+        self.reach.reached
+    }
+
+    /// Reproductions run (one per demonstration).
+    pub fn rollouts(&self) -> usize {
+        self.reach.rollouts
+    }
+
     /// Whether every reproduction reached the attractor.
     pub fn all_reached(&self) -> bool {
-        self.reached == self.rollouts
+        self.reach.reached == self.reach.rollouts
     }
 }
 
@@ -275,7 +313,14 @@ pub fn reproduce(
     .check()?;
     let r = rollout(field, first, &rollout_params)?;
     let points = r.iter_points().map(|q| [q[0], q[1]]).collect();
-    Ok(Reproduction { points, outcome: r.outcome() })
+    let time = r.times().last().copied().unwrap_or(0.0);
+    Ok(Reproduction { points, outcome: r.outcome(), time, duration })
+}
+
+/// DTWD of one reproduction: `dtw_distance(points, demo) / N` (all recorded points, i.e. up to
+/// reaching or the horizon), data units. Cost O(len * N). Errors: an empty side.
+pub fn dtwd(rep: &Reproduction, demo: &Demonstration2) -> Result<f64> {
+    Ok(dtw_distance(&rep.points, &demo.pos)? / demo.len() as f64)
 }
 
 /// Step 3: scores `field` on `demos` (see the module docs for the definitions) and returns the
@@ -289,16 +334,16 @@ pub fn score(
     let vrmse = vrmse(demos, field)?;
     let edot = edot(demos, field)?;
     let mut reproductions = Vec::with_capacity(demos.len());
-    let (mut dtwd, mut sea, mut reached) = (0.0, 0.0, 0);
+    let (mut dtw_sum, mut sea, mut reach) = (0.0, 0.0, ReachStats::default());
     for demo in demos {
         let rep = reproduce(field, demo, params)?;
-        dtwd += dtw_distance(&rep.points, &demo.pos)? / demo.len() as f64;
+        dtw_sum += dtwd(&rep, demo)?;
         sea += swept_error_area(&same_times(&rep.points, demo.len()), &demo.pos)?;
-        reached += usize::from(rep.outcome == Outcome::Reached);
+        reach.add(&rep, params.get().fair_factor);
         reproductions.push(rep);
     }
     let k = demos.len() as f64;
-    let scores = Scores { vrmse, edot, dtwd: dtwd / k, sea: sea / k, reached, rollouts: demos.len() };
+    let scores = Scores { vrmse, edot, dtwd: dtw_sum / k, sea: sea / k, reach };
     Ok((scores, reproductions))
 }
 
@@ -323,6 +368,10 @@ pub struct Evaluation {
     pub base_reproductions: Vec<Reproduction>,
     /// Reproductions by GP-MDS, one per demonstration.
     pub gpmds_reproductions: Vec<Reproduction>,
+    /// Displaced-start convergence of the base (`None` if [`EvalParams::displaced`] is `None`).
+    pub base_convergence: Option<Convergence>,
+    /// Displaced-start convergence of GP-MDS.
+    pub gpmds_convergence: Option<Convergence>,
 }
 
 /// Steps 1–3 in one call ([`fit_base`], [`train_gpmds`], [`score`] for both systems). Use the steps
@@ -337,7 +386,8 @@ pub fn evaluate(
     assess(base, trained, demos, params)
 }
 
-/// Step 3 for both systems, packaged. Cost: two [`score`] calls.
+/// Steps 3 and 4 for both systems, packaged. Cost: two [`score`] calls and, if
+/// [`EvalParams::displaced`] is set, two [`displaced::convergence`] calls.
 pub fn assess(
     base: Scaled<BaseDynamics>,
     trained: Trained,
@@ -346,7 +396,22 @@ pub fn assess(
 ) -> Result<Evaluation> {
     let (base_scores, base_reproductions) = score(&base, demos, params)?;
     let (gpmds_scores, gpmds_reproductions) = score(&trained.model, demos, params)?;
-    Ok(Evaluation { base, trained, base_scores, gpmds_scores, base_reproductions, gpmds_reproductions })
+    let p = params.get();
+    let converge = |field: &dyn Dynamics| {
+        p.displaced.as_ref().map(|d| displaced::convergence(field, demos, p.reach_radius, d)).transpose()
+    };
+    let base_convergence = converge(&base)?;
+    let gpmds_convergence = converge(&trained.model)?;
+    Ok(Evaluation {
+        base,
+        trained,
+        base_scores,
+        gpmds_scores,
+        base_reproductions,
+        gpmds_reproductions,
+        base_convergence,
+        gpmds_convergence,
+    })
 }
 
 #[cfg(test)]
@@ -368,6 +433,11 @@ mod tests {
             EvalParams { subsample: 0, ..EvalParams::default() },
             EvalParams { reach_radius: f64::NAN, ..EvalParams::default() },
             EvalParams { horizon_factor: -1.0, ..EvalParams::default() },
+            EvalParams { fair_factor: 0.0, ..EvalParams::default() },
+            EvalParams {
+                displaced: Some(DisplacedParams { ring_radius: -1.0, ..DisplacedParams::default() }),
+                ..EvalParams::default()
+            },
             EvalParams { base: BaseChoice::Linear { rate: 0.0 }, ..EvalParams::default() },
         ];
         for p in bad {
