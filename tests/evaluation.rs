@@ -2,7 +2,9 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::print_stderr)]
 
 use gpmds::dynamics::{BaseDynamics, LinearDynamics};
-use gpmds::evaluation::{BaseChoice, EvalParams, evaluate, fit_base, score, train_gpmds};
+use gpmds::evaluation::{
+    BaseChoice, DisplacedParams, EvalParams, Fate, evaluate, fit_base, held_out, score, train_gpmds,
+};
 use gpmds::integrate::Outcome;
 use gpmds::lasa::parse_lasa;
 use gpmds::recorded::Demonstration2;
@@ -34,7 +36,13 @@ fn curled_demos() -> Vec<Demonstration2> {
 }
 
 fn unit_params() -> EvalParams {
-    EvalParams { scale: 1.0, reach_radius: 0.02, horizon_factor: 2.0, ..EvalParams::default() }
+    EvalParams {
+        scale: 1.0,
+        reach_radius: 0.02,
+        horizon_factor: 2.0,
+        displaced: None,
+        ..EvalParams::default()
+    }
 }
 
 #[test]
@@ -54,8 +62,9 @@ fn training_improves_every_metric_over_the_base_on_a_synthetic_shape() {
     assert!(g.edot < 0.5 * b.edot, "e_dot {} vs base {}", g.edot, b.edot);
     assert!(g.dtwd < 0.5 * b.dtwd, "DTWD {} vs base {}", g.dtwd, b.dtwd);
     assert!(g.sea < 0.5 * b.sea, "SEA {} vs base {}", g.sea, b.sea);
-    assert_eq!((b.rollouts, g.rollouts), (3, 3));
-    assert!(b.all_reached() && g.all_reached(), "base {} GP-MDS {} reached", b.reached, g.reached);
+    assert_eq!((b.rollouts(), g.rollouts()), (3, 3));
+    assert!(b.all_reached() && g.all_reached(), "base {} GP-MDS {} reached", b.reached(), g.reached());
+    assert!(eval.base_convergence.is_none() && eval.gpmds_convergence.is_none(), "displaced: None");
     for (rep, demo) in eval.gpmds_reproductions.iter().zip(&demos) {
         assert_eq!(rep.points[0], demo.pos[0]);
         assert_eq!(rep.outcome, Outcome::Reached);
@@ -73,12 +82,21 @@ fn a_system_scores_zero_on_its_own_trajectories() {
             Demonstration2::from_positions(t, pos).unwrap()
         })
         .collect();
-    let params = EvalParams { scale: 1.0, reach_radius: 0.01, ..EvalParams::default() }.check().unwrap();
+    let params = EvalParams { scale: 1.0, reach_radius: 0.01, horizon_factor: 1.0, ..EvalParams::default() }
+        .check()
+        .unwrap();
     let base = fit_base(&demos, [0.0, 0.0], &params).unwrap();
     let (s, reps) = score(&base, &demos, &params).unwrap();
     assert!(s.vrmse < 1e-3 && s.edot < 1e-6, "{s:?}");
     assert!(s.dtwd < 5e-3 && s.sea < 1e-3, "{s:?}");
-    assert_eq!(s.reached, 2);
+    assert_eq!(s.reached(), 2);
+    // x(t) = x0 exp(-1.5 t) enters the 0.01 ball at t = ln(|x0| / 0.01) / 1.5, of a 4 s demonstration.
+    for (rep, x0) in reps.iter().zip([[1.0f64, 0.5], [-0.8, 0.3]]) {
+        let expected = (x0[0].hypot(x0[1]) / 0.01).ln() / 1.5 / 4.0;
+        let rho = rep.reach_ratio().unwrap();
+        assert!((rho - expected).abs() < 0.011 / 4.0, "t/T {rho} vs {expected}");
+    }
+    assert_eq!(s.reach.within_duration, 2);
     assert!(reps.iter().all(|r| r.points.len() < 401), "stops in the reach ball before the horizon");
 
     // A wrong rate is penalised by every metric, and scaling changes the units consistently.
@@ -93,7 +111,7 @@ fn a_system_scores_zero_on_its_own_trajectories() {
     // Same straight paths, different timing: SEA (an area between the paths) cannot see it.
     assert!(w.sea < 1e-9, "{w:?}");
     assert!(w.edot < 1e-6, "same directions: {w:?}");
-    assert_eq!(w.reached, 0, "rate 0.5 cannot reach 1% in 4 s");
+    assert_eq!(w.reached(), 0, "rate 0.5 cannot reach 1% in 4 s");
     let mm: Vec<Demonstration2> = demos
         .iter()
         .map(|d| Demonstration2 {
@@ -106,6 +124,7 @@ fn a_system_scores_zero_on_its_own_trajectories() {
     let mm_params = EvalParams {
         scale: 50.0,
         reach_radius: 0.5,
+        horizon_factor: 1.0,
         base: BaseChoice::Linear { rate: 0.5 },
         ..EvalParams::default()
     }
@@ -156,7 +175,7 @@ fn gpmds_beats_the_linear_base_on_a_lasa_shape() {
         return;
     }
     let shape = parse_lasa("Sshape", &std::fs::read(dir.join("Sshape.mat")).unwrap()).unwrap();
-    let params = EvalParams::default().check().unwrap();
+    let params = EvalParams { displaced: None, ..EvalParams::default() }.check().unwrap();
     let eval = evaluate(&shape.demos, [0.0, 0.0], &params).unwrap();
     let (b, g) = (eval.base_scores, eval.gpmds_scores);
     eprintln!(
@@ -166,4 +185,68 @@ fn gpmds_beats_the_linear_base_on_a_lasa_shape() {
     assert_eq!(eval.trained.collected, 7 * 200);
     assert!(eval.trained.selected < eval.trained.collected / 2);
     assert!(g.vrmse < 0.5 * b.vrmse && g.dtwd < b.dtwd && g.sea < b.sea);
+}
+
+#[test]
+fn displaced_starts_are_counted_for_both_systems() {
+    let demos = curled_demos();
+    let displaced = DisplacedParams {
+        ring_starts: 4,
+        ring_radius: 0.1,
+        grid_nodes: 5,
+        cycle_radius: 0.01,
+        ..DisplacedParams::default()
+    };
+    let params = EvalParams { displaced: Some(displaced), ..unit_params() }.check().unwrap();
+    let eval = evaluate(&demos, [0.0, 0.0], &params).unwrap();
+    let (b, g) = (eval.base_convergence.unwrap(), eval.gpmds_convergence.unwrap());
+    eprintln!("synthetic displaced: base {:?}\n                     GP-MDS {:?}", b.all(), g.all());
+    assert_eq!((b.ring.total(), g.ring.total()), (12, 12));
+    // The 5 x 5 grid over the enlarged box has no node within 0.02 of the origin but the centre one
+    // may: both systems get the same starts.
+    assert_eq!(b.grid.total(), g.grid.total());
+    assert!(b.grid.total() >= 24);
+    assert!(b.all().reached == b.all().total() && b.failures.is_empty(), "the linear base converges: {b:?}");
+    assert_eq!(g.failures.len(), g.all().failed());
+    assert!(g.failures.iter().all(|f| f.fate != Fate::Reached));
+}
+
+fn lasa_shape(name: &str) -> Option<gpmds::lasa::LasaShape> {
+    let dir = std::path::Path::new(LASA);
+    if !dir.is_dir() {
+        eprintln!("skipping: ../shared/lasa not found");
+        return None;
+    }
+    Some(parse_lasa(name, &std::fs::read(dir.join(format!("{name}.mat"))).unwrap()).unwrap())
+}
+
+#[test]
+fn the_linear_base_converges_from_displaced_starts_on_a_lasa_shape() {
+    let Some(shape) = lasa_shape("Snake") else { return };
+    let displaced = DisplacedParams { grid_nodes: 4, ..DisplacedParams::default() };
+    let params = EvalParams { displaced: Some(displaced), ..EvalParams::default() }.check().unwrap();
+    let eval = evaluate(&shape.demos, [0.0, 0.0], &params).unwrap();
+    let (b, g) = (eval.base_convergence.unwrap(), eval.gpmds_convergence.unwrap());
+    eprintln!("Snake displaced: base {:?}\n                 GP-MDS {:?}", b.all(), g.all());
+    assert_eq!(b.ring.total(), 7 * 8);
+    assert_eq!(b.grid.total(), 16);
+    assert_eq!(b.all().reached, b.all().total(), "the linear base reaches from everywhere");
+    assert!(eval.base_scores.reach.all_fair());
+    // Straight in at rate 1.5 from 30-50 mm: ln(40) / 1.5 = 2.5 s, a fraction of a demonstration.
+    let rho = eval.base_scores.reach.ratio_mean().unwrap();
+    assert!(rho > 0.05 && rho < 1.0, "linear base t/T {rho}");
+    assert_eq!(eval.base_scores.reach.within_duration, 7);
+}
+
+#[test]
+fn the_held_out_protocol_runs_on_a_lasa_shape() {
+    let Some(shape) = lasa_shape("Angle") else { return };
+    let params = EvalParams { displaced: None, ..EvalParams::default() }.check().unwrap();
+    let seds = SedsParams { max_iterations: 80, ..SedsParams::default() };
+    let s = held_out(&shape.demos, [0.0, 0.0], &params, &seds, Some(&[2])).unwrap();
+    eprintln!("Angle held out #3: {:?}", s.runs[0]);
+    assert_eq!(s.runs.len(), 1);
+    assert_eq!(s.runs[0].collected, 200, "GP-MDS sees the held-out demonstration only");
+    assert_eq!((s.reach_seds.rollouts, s.reach_gpmds.rollouts), (7, 7));
+    assert!(s.held_out_seds > 0.0 && s.held_out_gpmds > 0.0 && s.others_seds > 0.0);
 }

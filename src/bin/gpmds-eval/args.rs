@@ -6,16 +6,26 @@ use gpmds::lasa::SHAPE_NAMES;
 
 /// Usage text (printed by `--help` and after argument errors).
 pub const USAGE: &str = "\
-usage: gpmds-eval --lasa DIR [--shape NAME]... [--base linear|seds] [--out DIR]
+usage: gpmds-eval --lasa DIR [--shape NAME]... [--base linear|seds] [--out DIR] [options]
 
-  --lasa DIR      folder with the LASA handwriting .mat files (required)
-  --shape NAME    evaluate this shape (repeatable; default: all 30)
-  --base KIND     original dynamics: linear (default) or seds
-  --out DIR       output folder for summary.md, summary.csv and <shape>.png (default: report)
-  --horizon F     rollout horizon as a multiple of each demonstration's duration (default 1)
+  --lasa DIR        folder with the LASA handwriting .mat files (required)
+  --shape NAME      evaluate this shape (repeatable; default: all 30)
+  --base KIND       original dynamics: linear (default) or seds (main protocol only)
+  --out DIR         output folder for summary.md, summary.csv, heldout.csv and <shape>.png
+                    (default: report)
+  --protocol P      main (default: reproductions, fair reach, displaced starts), heldout (SEDS from
+                    all demonstrations but one + GP-MDS from that one; 7 SEDS fits per shape), or all
+  --heldout-demo K  held-out protocol: hold out only demonstration K (1..7; repeatable; default all)
+  --direction-only  learn the direction only (kappa = 0 targets); default: speed and direction
+  --horizon F       reproduction horizon / the demonstration's duration (default 3)
+  --no-displaced    skip the displaced-start protocol
+  --ring K          displaced starts per demonstration start, on a circle (default 8)
+  --ring-radius MM  radius of that circle, mm (default 10)
+  --displaced-rk4   integrate displaced starts with RK4 at the demo step (default: adaptive Dormand-Prince)
+  --grid N          displaced starts on an N x N grid over the enlarged bounding box (default 12; 0: none)
   --length-scale L  GP length scale in normalised units (data / 50; default 0.2)
-  --no-plots      skip the PNG figures
-  -h, --help      show this text";
+  --no-plots        skip the PNG figures
+  -h, --help        show this text";
 
 /// Which original dynamics to reshape.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -36,6 +46,29 @@ impl BaseKind {
     }
 }
 
+/// Which protocols to run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Protocol {
+    /// Reproductions, fair reach and displaced starts.
+    Main,
+    /// The held-out SEDS protocol only.
+    HeldOut,
+    /// Both.
+    All,
+}
+
+impl Protocol {
+    /// Whether the main protocol runs.
+    pub fn main(self) -> bool {
+        matches!(self, Protocol::Main | Protocol::All)
+    }
+
+    /// Whether the held-out protocol runs.
+    pub fn held_out(self) -> bool {
+        matches!(self, Protocol::HeldOut | Protocol::All)
+    }
+}
+
 /// Parsed arguments.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Args {
@@ -53,6 +86,22 @@ pub struct Args {
     pub horizon: f64,
     /// GP length scale override (normalised units).
     pub length_scale: Option<f64>,
+    /// Protocols to run.
+    pub protocol: Protocol,
+    /// Held-out demonstrations (0-based); `None`: all.
+    pub held_out: Option<Vec<usize>>,
+    /// Learn the direction only.
+    pub direction_only: bool,
+    /// Run the displaced-start protocol.
+    pub displaced: bool,
+    /// Ring starts per demonstration start.
+    pub ring: usize,
+    /// Ring radius, mm.
+    pub ring_radius: f64,
+    /// Grid nodes per axis.
+    pub grid: usize,
+    /// Integrate displaced starts with RK4 (else adaptive).
+    pub displaced_rk4: bool,
 }
 
 /// What the command line asked for.
@@ -73,10 +122,23 @@ pub fn parse(args: impl IntoIterator<Item = std::ffi::OsString>) -> Result<Comma
     let mut base = BaseKind::Linear;
     let mut out = PathBuf::from("report");
     let mut plots = true;
-    let mut horizon = 1.0;
+    let mut horizon = 3.0;
     let mut length_scale = None;
+    let mut protocol = Protocol::Main;
+    let mut held_out: Option<Vec<usize>> = None;
+    let mut direction_only = false;
+    let mut displaced = true;
+    let mut displaced_rk4 = false;
+    let (mut ring, mut ring_radius, mut grid) = (8, 10.0, 12);
     let text = |v: std::ffi::OsString, what: &str| {
         v.into_string().map_err(|v| format!("{what} is not valid UTF-8: {}", v.to_string_lossy()))
+    };
+    let count = |v: String, what: &str| {
+        v.parse::<usize>().map_err(|_| format!("{what} expects a whole number >= 0, got `{v}`"))
+    };
+    let positive = |v: String, what: &str| match v.parse::<f64>() {
+        Ok(x) if x > 0.0 && x.is_finite() => Ok(x),
+        _ => Err(format!("{what} expects a positive number, got `{v}`")),
     };
     while let Some(arg) = parser.next().map_err(|e| e.to_string())? {
         match arg {
@@ -100,17 +162,48 @@ pub fn parse(args: impl IntoIterator<Item = std::ffi::OsString>) -> Result<Comma
             Long("no-plots") => plots = false,
             Long("length-scale") => {
                 let v = text(parser.value().map_err(|e| e.to_string())?, "--length-scale")?;
-                length_scale = match v.parse::<f64>() {
-                    Ok(l) if l > 0.0 && l.is_finite() => Some(l),
-                    _ => return Err(format!("--length-scale expects a positive number, got `{v}`")),
-                };
+                length_scale = Some(positive(v, "--length-scale")?);
             }
             Long("horizon") => {
-                let v = text(parser.value().map_err(|e| e.to_string())?, "--horizon")?;
-                horizon = match v.parse::<f64>() {
-                    Ok(h) if h > 0.0 && h.is_finite() => h,
-                    _ => return Err(format!("--horizon expects a positive number, got `{v}`")),
+                horizon =
+                    positive(text(parser.value().map_err(|e| e.to_string())?, "--horizon")?, "--horizon")?;
+            }
+            Long("protocol") => {
+                let v = text(parser.value().map_err(|e| e.to_string())?, "--protocol")?;
+                protocol = match v.as_str() {
+                    "main" => Protocol::Main,
+                    "heldout" => Protocol::HeldOut,
+                    "all" => Protocol::All,
+                    other => {
+                        return Err(format!(
+                            "unknown protocol `{other}`: expected `main`, `heldout` or `all`"
+                        ));
+                    }
                 };
+            }
+            Long("heldout-demo") => {
+                let v = text(parser.value().map_err(|e| e.to_string())?, "--heldout-demo")?;
+                let k = match v.parse::<usize>() {
+                    Ok(k) if (1..=7).contains(&k) => k - 1,
+                    _ => return Err(format!("--heldout-demo expects a demonstration 1..7, got `{v}`")),
+                };
+                held_out.get_or_insert_with(Vec::new).push(k);
+            }
+            Long("direction-only") => direction_only = true,
+            Long("no-displaced") => displaced = false,
+            Long("displaced-rk4") => displaced_rk4 = true,
+            Long("ring") => {
+                ring = count(text(parser.value().map_err(|e| e.to_string())?, "--ring")?, "--ring")?
+            }
+            Long("ring-radius") => {
+                let v = text(parser.value().map_err(|e| e.to_string())?, "--ring-radius")?;
+                ring_radius = positive(v, "--ring-radius")?;
+            }
+            Long("grid") => {
+                grid = count(text(parser.value().map_err(|e| e.to_string())?, "--grid")?, "--grid")?;
+                if grid == 1 {
+                    return Err("--grid expects 0 (no grid) or at least 2 nodes per axis".into());
+                }
             }
             Short('h') | Long("help") => return Ok(Command::Help),
             other => return Err(other.unexpected().to_string()),
@@ -120,7 +213,23 @@ pub fn parse(args: impl IntoIterator<Item = std::ffi::OsString>) -> Result<Comma
     if shapes.is_empty() {
         shapes = SHAPE_NAMES.iter().map(|s| (*s).to_owned()).collect();
     }
-    Ok(Command::Run(Args { lasa, shapes, base, out, plots, horizon, length_scale }))
+    Ok(Command::Run(Args {
+        lasa,
+        shapes,
+        base,
+        out,
+        plots,
+        horizon,
+        length_scale,
+        protocol,
+        held_out,
+        direction_only,
+        displaced,
+        ring,
+        ring_radius,
+        grid,
+        displaced_rk4,
+    }))
 }
 
 #[cfg(test)]
@@ -142,6 +251,33 @@ mod tests {
         };
         assert_eq!(a.shapes, vec!["NShape", "Leaf_1"]);
         assert_eq!(a.base, BaseKind::Seds);
+        assert_eq!(
+            (a.protocol, a.direction_only, a.displaced, a.horizon),
+            (Protocol::Main, false, true, 3.0)
+        );
+        let Ok(Command::Run(a)) = run(&[
+            "--lasa",
+            "x",
+            "--protocol",
+            "all",
+            "--heldout-demo",
+            "7",
+            "--heldout-demo",
+            "2",
+            "--direction-only",
+            "--no-displaced",
+            "--ring",
+            "4",
+            "--grid",
+            "0",
+        ]) else {
+            panic!("should parse")
+        };
+        assert_eq!(a.protocol, Protocol::All);
+        assert!(a.protocol.main() && a.protocol.held_out());
+        assert_eq!(a.held_out, Some(vec![6, 1]));
+        assert!(a.direction_only && !a.displaced);
+        assert_eq!((a.ring, a.grid), (4, 0));
     }
 
     #[test]
@@ -152,6 +288,10 @@ mod tests {
         assert!(run(&["--lasa", "x", "--frobnicate"]).is_err());
         assert!(run(&["--lasa"]).is_err());
         assert!(run(&["--lasa", "x", "--horizon", "-1"]).unwrap_err().contains("positive"));
+        assert!(run(&["--lasa", "x", "--protocol", "fig3"]).unwrap_err().contains("unknown protocol"));
+        assert!(run(&["--lasa", "x", "--heldout-demo", "8"]).unwrap_err().contains("1..7"));
+        assert!(run(&["--lasa", "x", "--grid", "1"]).is_err());
+        assert!(run(&["--lasa", "x", "--ring", "-2"]).is_err());
         assert_eq!(run(&["-h"]), Ok(Command::Help));
     }
 }

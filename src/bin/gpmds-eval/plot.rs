@@ -1,11 +1,12 @@
 //! One figure per shape: influence region (copper), streamlines of the reshaped field (grey, with
 //! arrow heads), demonstrations (red dots), reproductions (black), selected training points (magenta),
-//! the attractor (black cross).
+//! the attractor (black cross), displaced starts from which GP-MDS fails to reach the attractor (red
+//! crosses: cycle, stall or too slow; a red ring: diverged).
 
 use std::path::Path;
 
 use gpmds::dynamics::Dynamics as _;
-use gpmds::evaluation::Evaluation;
+use gpmds::evaluation::{Evaluation, Fate};
 use gpmds::field::{SpacingParams, evenly_spaced_streamlines};
 use gpmds::geometry::Rect;
 use gpmds::recorded::Demonstration2;
@@ -121,6 +122,17 @@ pub fn draw(path: &Path, title: &str, demos: &[Demonstration2], eval: &Evaluatio
         .map_err(plot)?;
     let a = model.attractor();
     chart.draw_series(std::iter::once(Cross::new((a[0], a[1]), 6, BLACK.stroke_width(2)))).map_err(plot)?;
+    if let Some(conv) = &eval.gpmds_convergence {
+        let failing = RGBColor(200, 0, 0);
+        let shown = |diverged: bool| {
+            conv.failures
+                .iter()
+                .filter(move |f| rect.contains(f.start) && (f.fate == Fate::Diverged) == diverged)
+                .map(|f| (f.start[0], f.start[1]))
+        };
+        chart.draw_series(shown(false).map(|p| Cross::new(p, 6, failing.stroke_width(3)))).map_err(plot)?;
+        chart.draw_series(shown(true).map(|p| Circle::new(p, 6, failing.stroke_width(2)))).map_err(plot)?;
+    }
     chart
         .draw_series(std::iter::once(Rectangle::new([(x0, y0), (x1, y1)], BLACK.stroke_width(1))))
         .map_err(plot)?;
