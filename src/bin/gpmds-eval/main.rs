@@ -229,12 +229,12 @@ fn evaluate_shape(a: &args::Args, name: &str, params: &CheckedEvalParams) -> Res
 fn title(a: &args::Args, name: &str, eval: &Evaluation) -> String {
     let failed = eval.gpmds_convergence.as_ref().map_or_else(String::new, |c| {
         let all = c.all();
-        format!("   displaced {}/{} fail (x)", all.failed(), all.total())
+        format!("  displaced fail (x) {}/{}", all.failed(), all.total())
     });
     format!(
-        "{name} ({} base{})  e_dot {:.2} -> {:.2}  M = {}{failed}",
+        "{name} ({}{})  e_dot {:.2} -> {:.2}  M {}{failed}",
         a.base.label(),
-        if a.direction_only { ", direction only" } else { "" },
+        if a.direction_only { ", dir. only" } else { "" },
         eval.base_scores.edot,
         eval.gpmds_scores.edot,
         eval.trained.selected

@@ -75,7 +75,7 @@ pub fn draw(path: &Path, title: &str, demos: &[Demonstration2], eval: &Evaluatio
     root.fill(&WHITE).map_err(|e| err(&e))?;
     let (x0, y0, x1, y1) = (rect.min()[0], rect.min()[1], rect.max()[0], rect.max()[1]);
     let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 18))
+        .caption(title, ("sans-serif", 16))
         .margin(8)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(|e| err(&e))?;
