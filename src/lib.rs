@@ -14,6 +14,10 @@
 //! `theta(x)` ([`gp`]). Learning is incremental: a sample enters the GP only if the current GP
 //! predicts it badly, `J1 = |kappa - kappa_hat| / (1 + kappa) > J1_max` or
 //! `J2 = min_k |phi - phi_hat + 2 k pi| > J2_max` ([`selection`]); adding costs O(M^2), never a refactor.
+//! Two rules make this work on real demonstrations (LASA, issue 11): samples slower than
+//! `rest_ratio |f(x)|` are *at rest* and skipped (their direction is noise and `J1` is unbounded there),
+//! and each target's angle takes the representative on its neighbours' side of the seam at pi, never
+//! more than `pi + pi/3` ([`model::AngleBranch`]).
 //!
 //! ## Layers
 //! * numerics: [`kernel`], [`cholesky`] (packed, growable factor), [`gp`] (incremental GP, likelihood,
@@ -38,7 +42,9 @@
 //!   neighbourhood stay governed by the stable `f`.
 //! * **Not guaranteed: global convergence.** Strokes that circle the attractor can create limit cycles
 //!   (a closed orbit on which `M f` keeps turning); the rotation angle is also only defined modulo `2 pi`,
-//!   so strokes that wind repeatedly around the same region are ambiguous. Use the rollout diagnostic
+//!   so a stroke that winds around a region relative to `f` needs a seam somewhere, where neighbouring
+//!   targets differ by 2 pi ([`model::AngleBranch::LocalTargets`] puts it where the angle passes
+//!   `pi + pi/3`). Use the rollout diagnostic
 //!   (`stability::diagnose`) to find starts that do not reach the attractor, with the reason.
 //!
 //! ## Example

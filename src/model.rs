@@ -273,6 +273,8 @@ pub struct GpMds {
     /// The stroke each GP row came from (conflict replacement), and the current stroke's number.
     strokes: Vec<u64>,
     stroke: u64,
+    /// Reference speed of the current stroke for the rest rule, when the caller knows it.
+    stroke_speed: Option<f64>,
     /// Recent targets of the current stroke (outlier test).
     recent: VecDeque<[f64; MAX_THETA]>,
     revision: u64,
@@ -293,6 +295,7 @@ impl GpMds {
             next_age: 0,
             strokes: Vec::new(),
             stroke: 0,
+            stroke_speed: None,
             recent: VecDeque::new(),
             revision: 0,
         })
@@ -341,6 +344,17 @@ impl GpMds {
     pub fn begin_stroke(&mut self) {
         self.recent.clear();
         self.stroke += 1;
+        self.stroke_speed = None;
+    }
+
+    /// Sets the current stroke's reference speed `v` (for instance the median speed of its samples,
+    /// when the whole stroke is known in advance, as for a recorded demonstration): until the next
+    /// [`GpMds::begin_stroke`], samples slower than `rest_ratio v` are at rest as well as those slower
+    /// than `rest_ratio |f(x)|`. This catches the rest at a demonstration's start where the base is slow
+    /// too (a SEDS base fitted to demonstrations that start at rest). Live strokes, whose speed is not
+    /// known ahead, leave it unset. A non-finite or non-positive `v` unsets it. O(1).
+    pub fn set_stroke_speed(&mut self, v: f64) {
+        self.stroke_speed = (v.is_finite() && v > 0.0).then_some(v);
     }
 
     /// Ends a stroke (or any batch of insertions, such as a load): re-solves the GP weights canonically
@@ -398,7 +412,7 @@ impl GpMds {
         if self.modulation.theta_from_pair(&f, xdot, self.settings.min_speed, &mut target[..n]).is_err() {
             return Ok(Decision::rejected(Reason::CannotCompare));
         }
-        if is_at_rest(&f, xdot, self.settings.rest_ratio) {
+        if is_at_rest(&f, xdot, self.settings.rest_ratio, self.stroke_speed) {
             return Ok(Decision::rejected(Reason::AtRest));
         }
         if self.settings.selection.direction_only {
@@ -621,11 +635,12 @@ impl GpMds {
     }
 }
 
-/// Whether a demonstrated velocity is too slow, relative to the base velocity there, to tell a
-/// direction: `|xdot| < ratio |f(x)|` (never with `ratio = 0`). O(D).
-fn is_at_rest(f: &[f64], xdot: &[f64], ratio: f64) -> bool {
+/// Whether a demonstrated velocity is too slow, relative to the base velocity there or to the
+/// stroke's reference speed, to tell a direction: `|xdot| < ratio max(|f(x)|, v_stroke)` (never with
+/// `ratio = 0`). O(D).
+fn is_at_rest(f: &[f64], xdot: &[f64], ratio: f64, stroke_speed: Option<f64>) -> bool {
     let norm = |v: &[f64]| v.iter().map(|c| c * c).sum::<f64>().sqrt();
-    norm(xdot) < ratio * norm(f)
+    norm(xdot) < ratio * norm(f).max(stroke_speed.unwrap_or(0.0))
 }
 
 impl Dynamics for GpMds {

@@ -9,7 +9,8 @@
 //! Pipeline, for demonstrations `k = 1..K` with samples `(t_{k,i}, x_{k,i}, xdot_{k,i})`:
 //! 1. [`fit_base`]: the linear system `u' = -rate u` (one `rate` for every data set) or SEDS
 //!    ([`crate::seds::Seds::fit`]) on every `subsample`-th normalised sample;
-//! 2. [`train_gpmds`]: each demonstration is one stroke ([`GpMds::begin_stroke`]); every `subsample`-th
+//! 2. [`train_gpmds`]: each demonstration is one stroke ([`GpMds::begin_stroke`], with its median sample
+//!    speed as the rest rule's reference, [`GpMds::set_stroke_speed`]); every `subsample`-th
 //!    sample is offered to [`GpMds::offer`] in time order (collected), the selection keeps some (selected);
 //! 3. [`score`]: Vrmse and e_dot on *all* samples; each demonstration is reproduced by an RK4
 //!    [`rollout`] from `x_{k,0}` with the demonstration's mean time step `dt_k`, horizon
@@ -229,6 +230,7 @@ pub fn train_gpmds(
     let mut collected = 0;
     for stroke in normalised_samples(demos, attractor, params) {
         model.begin_stroke();
+        model.set_stroke_speed(median_speed(&stroke));
         for (u, v) in stroke {
             model.offer(&u, &v)?;
             collected += 1;
@@ -236,6 +238,13 @@ pub fn train_gpmds(
     }
     let selected = model.len();
     Ok(Trained { model: Scaled::new(model, p.scale, attractor.to_vec())?, collected, selected })
+}
+
+/// Median of `|xdot|` over a stroke's samples (0 for none). O(n log n).
+fn median_speed(stroke: &[([f64; 2], [f64; 2])]) -> f64 {
+    let mut speeds: Vec<f64> = stroke.iter().map(|(_, v)| v[0].hypot(v[1])).collect();
+    speeds.sort_by(f64::total_cmp);
+    speeds.get(speeds.len() / 2).copied().unwrap_or(0.0)
 }
 
 /// One reproduction: the rollout's points (data units, at times `i dt`) and why it stopped.

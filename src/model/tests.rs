@@ -223,3 +223,21 @@ fn crawling_samples_are_at_rest_and_change_nothing() {
     assert!(ModelSettings { rest_ratio: 1.0, ..ModelSettings::default() }.check().is_err());
     assert!(ModelSettings { rest_ratio: f64::NAN, ..ModelSettings::default() }.check().is_err());
 }
+
+#[test]
+fn a_stroke_reference_speed_marks_its_slow_samples_at_rest() {
+    let mut model = GpMds::new(linear(), ModelSettings::default()).unwrap();
+    let x = [0.6, 0.2];
+    let f = model.base().velocity(&x);
+    let slow = [0.3 * f[1], -0.3 * f[0]]; // 30 % of |f|: not at rest against the base alone
+    let speed = 0.3 * norm(&f);
+    model.begin_stroke();
+    model.set_stroke_speed(2.0 * speed / 0.2); // at rest against a stroke 10 times faster
+    assert_eq!(model.offer(&x, &slow).unwrap().reason, Reason::AtRest);
+    model.set_stroke_speed(f64::NAN); // unset
+    assert!(model.offer(&x, &slow).unwrap().accepted);
+    model.begin_stroke();
+    model.set_stroke_speed(2.0 * speed / 0.2);
+    model.begin_stroke(); // a new stroke forgets it
+    assert_ne!(model.offer(&[0.6, -0.4], &slow).unwrap().reason, Reason::AtRest);
+}
