@@ -39,7 +39,8 @@
 //! * **Not guaranteed: global convergence.** Strokes that circle the attractor can create limit cycles
 //!   (a closed orbit on which `M f` keeps turning); the rotation angle is also only defined modulo `2 pi`,
 //!   so strokes that wind repeatedly around the same region are ambiguous. Use the rollout diagnostic
-//!   (`stability::diagnose`) to find starts that do not reach the attractor, with the reason.
+//!   (`stability::diagnose`) to find starts that do not reach the attractor, with the reason, and
+//!   [`convergence`] for a whole map of them (cycle, stall, too slow, diverged) computed a bit at a time.
 //!
 //! ## Example
 //! ```
@@ -62,6 +63,7 @@
 #[cfg(feature = "app")]
 pub mod app;
 pub mod cholesky;
+pub mod convergence;
 pub mod demo_csv;
 pub mod demonstration;
 pub mod dynamics;

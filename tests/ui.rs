@@ -373,3 +373,88 @@ fn layers_named_in_the_url_are_switched_off_and_unknown_names_are_ignored() {
     assert_eq!(run(GpmdsApp::new().with_layers_off("heat, particles,no-such-layer")), 0);
     assert!(run(GpmdsApp::new().with_layers_off("")) > 0);
 }
+
+/// Textured meshes other than the font atlas in the last frame's output (egui paints images as meshes).
+fn image_meshes(h: &Harness<'_, GpmdsApp>) -> usize {
+    fn count(shape: &egui::Shape) -> usize {
+        match shape {
+            egui::Shape::Vec(shapes) => shapes.iter().map(count).sum(),
+            egui::Shape::Mesh(mesh) => usize::from(mesh.texture_id != egui::TextureId::default()),
+            _ => 0,
+        }
+    }
+    h.output().shapes.iter().map(|c| count(&c.shape)).sum()
+}
+
+/// Steps until the convergence layer has finished a pass after `passes` and is idle (at most `cap` frames).
+fn until_converged(
+    h: &mut Harness<'_, GpmdsApp>,
+    passes: u64,
+    cap: usize,
+) -> gpmds::app::convergence::ConvergenceStatus {
+    for _ in 0..cap {
+        h.step();
+        if let Some(c) = h.state().status().convergence
+            && c.passes > passes
+            && !c.running
+        {
+            return c;
+        }
+    }
+    panic!("no finished convergence pass after {cap} frames: {:?}", h.state().status().convergence);
+}
+
+#[test]
+fn the_convergence_layer_shades_a_circulation_drawn_against_the_flow_and_switches_off() {
+    let app = GpmdsApp::new().with_layers_off("heat,points,particles").with_convergence_budget_ms(40.0);
+    let mut h = Harness::builder()
+        .with_size(vec2(1200.0, 800.0))
+        .build_ui_state(|ui, app: &mut GpmdsApp| app.show(ui, None), app);
+    h.run_steps(3);
+    let base = until_converged(&mut h, 0, 400);
+    assert!(base.cells > 1000, "{base:?}");
+    assert_eq!(base.counts.failing(), 0, "the base system converges from everywhere: {base:?}");
+    h.step();
+    assert_eq!(image_meshes(&h), 1, "the layer's texture is painted");
+
+    // A counter-clockwise circle around the attractor, against the base's clockwise swirl: the
+    // rotation the GP learns points the flow outwards along the circle, and a circulation forms.
+    let points: Vec<Pos2> = (0..=80)
+        .map(|k| {
+            let a = std::f64::consts::TAU * 1.1 * f64::from(k) / 80.0;
+            h.state().world_to_screen([0.8 * a.cos(), 0.8 * a.sin()]).unwrap()
+        })
+        .collect();
+    h.hover_at(points[0]);
+    h.step();
+    h.drag_at(points[0]);
+    h.step();
+    for p in &points[1..] {
+        h.hover_at(*p);
+        h.step();
+        let c = h.state().status().convergence.unwrap();
+        assert!(c.paused, "the pass is paused while drawing");
+        assert_eq!(c.passes, base.passes, "no pass finishes while drawing");
+    }
+    h.drop_at(points[points.len() - 1]);
+    h.step();
+    let after = until_converged(&mut h, base.passes, 600);
+    assert!(h.state().model().len() > 10);
+    assert!(after.counts.failing() > 20, "the circulation should trap starts: {after:?}");
+    assert!(after.counts.reached > 100, "near x* starts still reach it: {after:?}");
+    // x* still attracts inside the loop (its local stability is kept); far outside, starts are caught
+    // (this slowly drawn loop turns so slowly that most do not close a loop within the horizon).
+    let map = h.state().convergence_map().unwrap();
+    assert_eq!(map.verdict_at([0.15, 0.1]), Some(gpmds::convergence::CellVerdict::Reached));
+    let far = h.state().screen_to_world(pos2(1150.0, 760.0)).unwrap();
+    assert!(map.verdict_at(far).is_some_and(|v| v.fails()), "{far:?}");
+    // The same loop drawn at a brisk pace (the "Limits" example): starts close the loop, a cycle.
+    h.state_mut().load_example(4);
+    let example = until_converged(&mut h, after.passes, 600);
+    assert!(example.counts.cycle > example.counts.reached, "{example:?}");
+
+    h.get_by_label("convergence").click();
+    h.run_steps(2);
+    assert_eq!(h.state().status().convergence, None, "switched off");
+    assert_eq!(image_meshes(&h), 0, "nothing painted once off");
+}

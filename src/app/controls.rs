@@ -82,6 +82,9 @@ pub struct DisplaySettings {
     pub heat: HeatLayer,
     /// Draw the training points.
     pub points: bool,
+    /// Shade where starts fail to reach the attractor (see [`super::convergence`]). On by default: it is
+    /// paused while a stroke is drawn, so drawing frames pay only for its texture quad.
+    pub convergence: bool,
 }
 
 impl Default for DisplaySettings {
@@ -96,6 +99,7 @@ impl Default for DisplaySettings {
             original_overlay: false,
             heat: HeatLayer::Influence,
             points: true,
+            convergence: true,
         }
     }
 }
@@ -358,6 +362,8 @@ pub fn display_section(ui: &mut Ui, display: &mut DisplaySettings) -> bool {
         ui.checkbox(&mut display.points, "points");
     });
     ui.checkbox(&mut display.original_overlay, "original flow overlay");
+    ui.checkbox(&mut display.convergence, "convergence")
+        .on_hover_text("Shade the starts that do not reach the attractor: cycle, stall, too slow, diverged");
     ui.checkbox(&mut display.particles, "particles");
     ui.add_enabled(
         display.particles,

@@ -1,6 +1,7 @@
 //! Example sessions reproducing the seed's Fig. 2 with strokes authored here (synthetic, no data):
 //! 2a / 2b a linear system with two different corrections, 2c a nonlinear original system, 2d several
-//! reshaped regions. Each stroke is a path sampled at 60 Hz, replayed through the session like a pen.
+//! reshaped regions; then one that shows a limit of the method (a loop drawn against the flow catches
+//! every start outside it on a cycle). Each stroke is a path sampled at 60 Hz, replayed through the session like a pen.
 
 use crate::dynamics::Preset;
 
@@ -36,11 +37,12 @@ fn linear() -> BaseSettings {
 }
 
 /// Labels of [`all`], in order.
-pub const NAMES: [&str; 4] = [
+pub const NAMES: [&str; 5] = [
     "Fig. 2a: linear, one detour",
     "Fig. 2b: linear, a loop-like swing",
     "Fig. 2c: nonlinear original flow",
     "Fig. 2d: several reshaped regions",
+    "Limits: a loop against the flow",
 ];
 
 /// Every example, in [`NAMES`] order.
@@ -75,6 +77,18 @@ pub fn all() -> Vec<Example> {
                 pen(1.2, |s| [1.4 - 0.3 * s, 0.8 - 0.9 * s + 0.2 * (6.0 * s).sin()]),
                 pen(1.0, lerp([-1.4, 1.2], [-0.4, 1.3])),
             ],
+        },
+        Example {
+            name: NAMES[4],
+            // Counter-clockwise around the attractor, against the base's clockwise swirl: the learned
+            // rotation (about 120 degrees) points the flow outwards along the loop, so a limit cycle
+            // forms on it. x* stays the only equilibrium and attracts inside the loop; every start
+            // outside is caught on the cycle (the convergence layer shades them).
+            base: BaseSettings { swirl_deg: 30.0, ..linear() },
+            strokes: vec![pen(2.5, |s| {
+                let a = std::f64::consts::TAU * 1.1 * s;
+                [0.8 * a.cos(), 0.8 * a.sin()]
+            })],
         },
     ]
 }

@@ -28,23 +28,35 @@ pub struct FrameParts {
     pub shapes: f32,
     /// The side panel.
     pub panel: f32,
+    /// Convergence-layer rollouts (zero while a stroke is drawn: the pass is paused).
+    pub convergence: f32,
     /// The whole update.
     pub update: f32,
 }
 
 impl FrameParts {
     /// Number of parts.
-    pub const LEN: usize = 8;
+    pub const LEN: usize = 9;
 
     /// The parts in declaration order.
     pub fn to_array(self) -> [f32; Self::LEN] {
-        [self.gp, self.grid, self.lines, self.heat, self.particles, self.shapes, self.panel, self.update]
+        [
+            self.gp,
+            self.grid,
+            self.lines,
+            self.heat,
+            self.particles,
+            self.shapes,
+            self.panel,
+            self.convergence,
+            self.update,
+        ]
     }
 
     /// Inverse of [`Self::to_array`].
     pub fn from_array(a: [f32; Self::LEN]) -> Self {
-        let [gp, grid, lines, heat, particles, shapes, panel, update] = a;
-        Self { gp, grid, lines, heat, particles, shapes, panel, update }
+        let [gp, grid, lines, heat, particles, shapes, panel, convergence, update] = a;
+        Self { gp, grid, lines, heat, particles, shapes, panel, convergence, update }
     }
 }
 
@@ -126,6 +138,7 @@ mod tests {
         let p = FrameParts::from_array(std::array::from_fn(|k| k as f32));
         assert_eq!(p.to_array(), std::array::from_fn(|k| k as f32));
         assert_eq!(p.panel, 6.0);
+        assert_eq!(p.update, 8.0);
     }
 
     #[test]

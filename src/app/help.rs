@@ -19,6 +19,12 @@ pub fn contents(ui: &mut Ui) {
     );
     ui.label("- green: your raw stroke; magenta: samples the GP took; grey: samples it rejected");
     ui.label("- black with a white dot: a launched trajectory and where it is now");
+    ui.label(
+        "- purple / red / yellow / cyan cells (convergence layer): starts that never reach x* within a few \
+         times the original flow's own time - caught in a cycle, stalled at rest, still moving, diverged. \
+         M(x) has full rank, so x* stays the only equilibrium and is stable nearby; that does not make \
+         every start reach it.",
+    );
     ui.separator();
     ui.label(RichText::new("Controls").strong());
     ui.label("- left-drag: draw a correction (the field bends as you draw)");

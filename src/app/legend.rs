@@ -48,8 +48,8 @@ fn bar_text(layer: HeatLayer) -> (&'static str, &'static str, &'static str) {
 }
 
 /// Paints the legend box in the top-right corner of `canvas`; `overlay` adds the original-flow key.
-/// O(1) shapes (a 48-step colour bar).
-pub fn paint(painter: &Painter, canvas: Rect, layer: HeatLayer, overlay: bool, style: LegendStyle) {
+/// Returns the box (other legends stack under it). O(1) shapes (a 48-step colour bar).
+pub fn paint(painter: &Painter, canvas: Rect, layer: HeatLayer, overlay: bool, style: LegendStyle) -> Rect {
     let rows = 5 + usize::from(overlay);
     let bar_h = if layer == HeatLayer::Off { 0.0 } else { 44.0 };
     let size = vec2(228.0, 14.0 + bar_h + 19.0 * rows as f32);
@@ -138,4 +138,5 @@ pub fn paint(painter: &Painter, canvas: Rect, layer: HeatLayer, overlay: bool, s
         },
         "launched trajectory",
     );
+    rect
 }

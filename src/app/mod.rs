@@ -11,6 +11,7 @@ pub mod canvas;
 mod clock;
 mod colormap;
 pub mod controls;
+pub mod convergence;
 mod convert;
 pub mod examples;
 pub mod exit_after;
@@ -46,6 +47,7 @@ use egui::{Align2, Color32, FontId, Key, Modifiers, Pos2, Shape, Stroke, Ui};
 use bench::{Bench, BenchStep};
 use canvas::{CanvasInteraction, Sample, View, WorldRect, screen_of};
 use controls::{Changes, Controls, FitProgress, Mode, ModelSliders, PanelInfo, app_model_settings};
+use convergence::ConvergenceLayer;
 use frame_parts::{FrameParts, Lap};
 use heatmap::HeatTexture;
 use particles::{MAX_PARTICLES, Particles};
@@ -119,6 +121,7 @@ pub struct GpmdsApp {
     current: Option<CapturedStroke>,
     cache: RenderCache,
     heat: HeatTexture,
+    convergence: ConvergenceLayer,
     point_sprite: training::DiscSprite,
     particles: Particles,
     trajectories: Vec<Trajectory>,
@@ -184,6 +187,7 @@ impl GpmdsApp {
             current: None,
             cache: RenderCache::default(),
             heat: HeatTexture::default(),
+            convergence: ConvergenceLayer::default(),
             point_sprite: training::DiscSprite::default(),
             particles: Particles::default(),
             trajectories: Vec::new(),
@@ -228,7 +232,7 @@ impl GpmdsApp {
     }
 
     /// Turns display layers off by name (comma-separated: `heat`, `particles`, `points`, `axes`,
-    /// `arrows`), e.g. to measure what each costs in the benchmark (`?bench=draw&off=heat`). Unknown
+    /// `arrows`, `convergence`), e.g. to measure what each costs in the benchmark (`?bench=draw&off=heat`). Unknown
     /// names are ignored.
     pub fn with_layers_off(mut self, names: &str) -> Self {
         let d = &mut self.controls.display;
@@ -239,10 +243,23 @@ impl GpmdsApp {
                 "points" => d.points = false,
                 "axes" => d.axes = false,
                 "arrows" => d.arrows = false,
+                "convergence" => d.convergence = false,
                 _ => {}
             }
         }
         self
+    }
+
+    /// Spends `ms` of convergence rollouts per idle frame instead of
+    /// [`convergence::BUDGET_MS`] (tests in unoptimised builds).
+    pub fn with_convergence_budget_ms(mut self, ms: f64) -> Self {
+        self.convergence = ConvergenceLayer::with_budget_ms(ms);
+        self
+    }
+
+    /// The convergence layer's last finished map, if any.
+    pub fn convergence_map(&self) -> Option<&crate::convergence::ConvergenceMap> {
+        self.convergence.map()
     }
 
     /// Closes the window by itself once a scripted run is over, if `Some` (see [`exit_after`]).
@@ -983,6 +1000,9 @@ impl GpmdsApp {
         let field = data.field(self.session.model().base());
         let mut lap = Lap::start();
         self.heat.paint(ui.ctx(), &painter, &data.grid, stamp, display.heat, &to_screen);
+        if display.convergence {
+            self.convergence.paint(ui.ctx(), &painter, &to_screen);
+        }
         if display.original_overlay {
             let style = LineStyle { width: 1.0, colour: palette::ORIGINAL, arrows: None };
             render::paint_streamlines(&painter, self.cache.base_lines(), &to_screen, style);
@@ -1045,10 +1065,26 @@ impl GpmdsApp {
             line: palette::LINE,
             original: palette::ORIGINAL,
         };
-        legend::paint(&painter, rect, display.heat, display.original_overlay, style);
+        let legend = legend::paint(&painter, rect, display.heat, display.original_overlay, style);
+        if display.convergence {
+            let at = legend.right_bottom() + egui::vec2(0.0, 8.0);
+            self.convergence.paint_legend(&painter, at, palette::LEGEND_BG, palette::TEXT);
+        }
         self.hover(&painter, rect, &response, &input, &to_screen);
         self.parts.shapes += lap.split();
+        let converging = display.convergence
+            && self.convergence.frame(
+                stamp,
+                &field,
+                self.session.model().base(),
+                visible,
+                self.view.scale,
+                self.session.model().settings().guards.blend_inner,
+                self.session.stroke_active(),
+            );
+        self.parts.convergence = lap.split();
         if moving
+            || converging
             || display.particles
             || self.bench.as_ref().is_some_and(|b| !b.report().done)
             || self.fit.is_some()
@@ -1140,6 +1176,7 @@ impl GpmdsApp {
             render_ms: self.status.render_ms,
             trajectories: self.launched,
             particles: self.particles.len(),
+            convergence: self.controls.display.convergence.then(|| self.convergence.status()),
             bench: self.bench.as_ref().map(|b| b.report().clone()),
         };
         if let Some(sink) = &self.sink

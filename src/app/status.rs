@@ -5,6 +5,7 @@
 
 use serde::Serialize;
 
+use super::convergence::ConvergenceStatus;
 use super::frame_parts::PartsSummary;
 
 /// Ring buffer of the last `capacity` frame CPU times in milliseconds.
@@ -113,6 +114,8 @@ pub struct StatusReport {
     pub trajectories: usize,
     /// Live particles.
     pub particles: usize,
+    /// The convergence layer (`None` when it is switched off).
+    pub convergence: Option<ConvergenceStatus>,
     /// The scripted benchmark (`?bench=draw`), when running or done.
     pub bench: Option<BenchReport>,
 }

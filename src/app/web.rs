@@ -1,6 +1,6 @@
 //! Browser entry (wasm32 only): starts eframe on the page's canvas, removes the loading text, shows
 //! start failures and panics in the page, exposes `window.gpmdsStatus()`, and starts the scripted
-//! benchmark when the URL has `?bench=draw` (with `&off=heat,particles,...` to switch display layers
+//! benchmark when the URL has `?bench=draw` (with `&off=heat,particles,convergence,...` to switch display layers
 //! off, see [`GpmdsApp::with_layers_off`]).
 //!
 //! `gpmdsStatus()` returns the app's latest [`StatusReport`](super::status::StatusReport) as a JSON
