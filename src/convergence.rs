@@ -414,9 +414,9 @@ impl ConvergenceJob {
         self.progress().finished().then_some(&self.map)
     }
 
-    /// The map once every cell is judged; gives the job back otherwise.
-    pub fn into_map(self) -> std::result::Result<ConvergenceMap, Self> {
-        if self.progress().finished() { Ok(self.map) } else { Err(self) }
+    /// The map once every cell is judged (consuming the job), else `None`.
+    pub fn into_map(self) -> Option<ConvergenceMap> {
+        self.progress().finished().then_some(self.map)
     }
 
     /// Judges cells in order while `keep_going(steps)` says so, where `steps` counts the RK4 steps this
@@ -534,14 +534,10 @@ impl<K: PartialEq> ConvergenceTracker<K> {
         let progress = job.advance(field, keep_going);
         if progress.finished()
             && let Some((key, job)) = self.job.take()
+            && let Some(map) = job.into_map()
         {
-            match job.into_map() {
-                Ok(map) => {
-                    self.shown = Some((key, map));
-                    self.passes += 1;
-                }
-                Err(job) => self.job = Some((key, job)),
-            }
+            self.shown = Some((key, map));
+            self.passes += 1;
         }
         Some(progress)
     }

@@ -33,11 +33,14 @@ use super::clock;
 use super::render::GridField;
 
 /// Side of a cell in screen points.
-pub const CELL_PX: f64 = 16.0;
+pub const CELL_PX: f64 = 20.0;
+/// RK4 steps per base time scale: coarser than the core's default (the map is judged at cell
+/// resolution), which halves the cost of a pass.
+const STEPS_PER_SCALE: usize = 60;
 /// Most cells per axis.
 const MAX_CELLS: usize = 200;
 /// Rollout time per idle frame, ms.
-pub const BUDGET_MS: f64 = 1.5;
+pub const BUDGET_MS: f64 = 2.0;
 /// A pass running longer than this shows its progress in the legend, ms.
 pub const PROGRESS_AFTER_MS: f64 = 300.0;
 
@@ -183,6 +186,7 @@ impl ConvergenceLayer {
             attractor_radius: blend_inner.max(0.5 * cell),
             cycle_radius: cell,
             stall_distance: 0.5 * cell,
+            steps_per_scale: STEPS_PER_SCALE,
             ..ConvergenceParams::default()
         }
         .check()?;
@@ -250,7 +254,7 @@ impl ConvergenceLayer {
             None
         };
         let rows = 4 + 1 + usize::from(note.is_some());
-        let size = vec2(228.0, 32.0 + 17.0 * rows as f32);
+        let size = vec2(228.0, 48.0 + 17.0 * rows as f32);
         let rect = Rect::from_min_size(top_right - vec2(size.x, 0.0), size);
         painter.rect(
             rect,
@@ -261,17 +265,23 @@ impl ConvergenceLayer {
         );
         let left = rect.left() + 10.0;
         let small = FontId::proportional(11.5);
-        let horizon =
-            self.map().map_or(String::new(), |m| format!(" in {:.0}×T", m.horizon() / m.time_scale()));
+        let horizon = self.map().map_or(3.0, |m| m.horizon() / m.time_scale());
         painter.text(
-            pos2(left, rect.top() + 9.0),
+            pos2(left, rect.top() + 8.0),
             Align2::LEFT_TOP,
-            format!("starts that miss x*{horizon}"),
+            "starts that never reach x*",
             FontId::proportional(12.5),
             text,
         );
+        painter.text(
+            pos2(left, rect.top() + 25.0),
+            Align2::LEFT_TOP,
+            format!("within {horizon:.0}× the original flow's time"),
+            small.clone(),
+            text.gamma_multiply(0.8),
+        );
         let total = status.counts.total();
-        let mut y = rect.top() + 32.0;
+        let mut y = rect.top() + 45.0;
         for v in [CellVerdict::Cycle, CellVerdict::Stall, CellVerdict::TooSlow, CellVerdict::Diverged] {
             let swatch = Rect::from_min_size(pos2(left + 2.0, y + 2.0), vec2(16.0, 11.0));
             painter.rect_filled(swatch, CornerRadius::ZERO, colour(v));

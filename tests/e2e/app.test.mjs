@@ -185,6 +185,47 @@ test('examples load from the URL (?example=N) and render', async () => {
   await ex.close();
 });
 
+test('the convergence layer finishes a pass on the "Limits" example, reports its counts and shades the trapped starts', async () => {
+  const cv = await context.newPage();
+  cv.on('pageerror', (err) => pageErrors.push(String(err)));
+  cv.on('console', (msg) => {
+    if (msg.type() === 'error') consoleErrors.push(msg.text());
+  });
+  await cv.goto(`${server.url}?example=4&off=particles`, { waitUntil: 'load' });
+  await cv.waitForFunction(
+    () => {
+      if (typeof window.gpmdsStatus !== 'function') return false;
+      const s = JSON.parse(window.gpmdsStatus());
+      return s.selected > 3 && s.convergence && s.convergence.passes >= 1 && !s.convergence.running;
+    },
+    null,
+    { timeout: 180_000, polling: 250 },
+  );
+  await cv.mouse.move(CANVAS.left + 40, CANVAS.top + 40);
+  await cv.waitForTimeout(300);
+  const s = JSON.parse(await cv.evaluate(() => window.gpmdsStatus()));
+  const c = s.convergence;
+  console.log(`convergence: ${JSON.stringify(c)}`);
+  const counts = c.counts;
+  const total = counts.reached + counts.cycle + counts.stall + counts.too_slow + counts.diverged;
+  assert.equal(total, c.cells, `counts ${JSON.stringify(counts)} do not add up to ${c.cells} cells`);
+  assert.ok(c.cells > 500, `only ${c.cells} cells`);
+  assert.ok(counts.cycle > counts.reached, `the loop should catch most starts: ${JSON.stringify(counts)}`);
+  assert.ok(counts.reached > 0, 'starts inside the loop still reach x*');
+  assert.equal(s.last_error, null, `last_error: ${s.last_error}`);
+  // The trapped starts are shaded: the canvas corner (outside the loop) is tinted purple.
+  const img = decodePng(await cv.screenshot({ path: path.join(ARTIFACTS, 'app-convergence.png') }));
+  let tinted = 0;
+  for (let dy = 0; dy < 5; dy++) {
+    for (let dx = 0; dx < 5; dx++) {
+      const [r, g, b] = pixel(img, CANVAS.left + 30 + 15 * dx, CANVAS.bottom - 120 + 15 * dy);
+      if (b > g + 20 && r > g) tinted++;
+    }
+  }
+  assert.ok(tinted >= 15, `only ${tinted}/25 pixels near the canvas corner carry the cycle colour`);
+  await cv.close();
+});
+
 test('?bench=draw replays a drawing session and reports frame-time percentiles', async () => {
   const bench = await context.newPage();
   bench.on('console', (msg) => {
