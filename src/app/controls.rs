@@ -362,9 +362,14 @@ pub fn display_section(ui: &mut Ui, display: &mut DisplaySettings) -> bool {
         ui.checkbox(&mut display.points, "points");
     });
     ui.checkbox(&mut display.original_overlay, "original flow overlay");
-    ui.checkbox(&mut display.convergence, "convergence")
-        .on_hover_text("Shade the starts that do not reach the attractor: cycle, stall, too slow, diverged");
-    ui.checkbox(&mut display.particles, "particles");
+    // One row, so the panel is no taller than before the convergence layer (the sections below stay
+    // in view on an 800-point window).
+    ui.horizontal(|ui| {
+        ui.checkbox(&mut display.particles, "particles");
+        ui.checkbox(&mut display.convergence, "convergence").on_hover_text(
+            "Shade the starts that do not reach the attractor: cycle, stall, too slow, diverged",
+        );
+    });
     ui.add_enabled(
         display.particles,
         egui::Slider::new(&mut display.particle_density, 0.02..=1.0).text("particle density"),
