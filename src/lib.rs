@@ -44,8 +44,9 @@
 //!   (a closed orbit on which `M f` keeps turning); the rotation angle is also only defined modulo `2 pi`,
 //!   so a stroke that winds around a region relative to `f` needs a seam somewhere, where neighbouring
 //!   targets differ by 2 pi ([`model::AngleBranch::LocalTargets`] puts it where the angle passes
-//!   `pi + pi/3`). Use the rollout diagnostic
-//!   (`stability::diagnose`) to find starts that do not reach the attractor, with the reason.
+//!   `pi + pi/3`). Use the rollout diagnostic (`stability::diagnose`) to find starts that do not reach
+//!   the attractor, with the reason, and [`convergence`] for a whole map of them (cycle, stall, too
+//!   slow, diverged) computed a bit at a time.
 //!
 //! ## Example
 //! ```
@@ -68,6 +69,7 @@
 #[cfg(feature = "app")]
 pub mod app;
 pub mod cholesky;
+pub mod convergence;
 pub mod demo_csv;
 pub mod demonstration;
 pub mod dynamics;
