@@ -14,7 +14,10 @@ use std::hint::black_box;
 
 const M: usize = 1000;
 
-fn trained(branch: AngleBranch) -> (GpMds, Vec<([f64; 2], [f64; 2])>) {
+/// Offered samples `(x, xdot)`.
+type Probes = Vec<([f64; 2], [f64; 2])>;
+
+fn trained(branch: AngleBranch) -> (GpMds, Probes) {
     let base = BaseDynamics::Linear(LinearDynamics::planar(1.0, 0.0, [0.0, 0.0]).unwrap());
     let settings = ModelSettings { branch, ..ModelSettings::default() };
     let mut model = GpMds::new(base, settings).unwrap();
