@@ -1,6 +1,7 @@
 //! GP-MDS decision benches: the cost of judging one offered sample at M = 1000 with each angle-branch
 //! rule, in the same run (the rule the project used before issue 11, `NearestPrediction`, is the
-//! baseline). Model over `xdot = -x` trained on 1000 random targets in `[-1, 1]^2` (l = 0.1; seeded);
+//! baseline). Model over `xdot = -x` trained on 1000 random inputs in `[-1, 1]^2` with angle targets
+//! uniform in `[-3.1, 3.1]` (a third near the seam, where the local rule does its extra pass; seeded);
 //! the offered samples repeat training inputs with their own velocities, so they are judged and
 //! rejected (well predicted) and the model does not change between iterations.
 #![allow(missing_docs, clippy::unwrap_used, clippy::expect_used)]
@@ -24,7 +25,7 @@ fn trained(branch: AngleBranch) -> (GpMds, Probes) {
     let mut rng = StdRng::seed_from_u64(7);
     while model.len() < M {
         let x = [rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)];
-        let theta = [rng.random_range(-1.0..1.0), rng.random_range(-0.5..0.5)];
+        let theta = [rng.random_range(-3.1..3.1), rng.random_range(-0.5..0.5)];
         model.insert_trained(&x, &theta).unwrap();
     }
     let probes = (0..64)

@@ -450,8 +450,12 @@ impl GpMds {
             AngleBranch::Principal => Ok(()),
             AngleBranch::NearestPrediction => self.modulation.nearest_representative(target, predicted),
             AngleBranch::LocalTargets => {
-                let mut local = [0.0; MAX_THETA];
                 let n = target.len();
+                let angle = target[..n - 1].iter().map(|v| v * v).sum::<f64>().sqrt();
+                if angle <= std::f64::consts::PI - BRANCH_OVERLAP {
+                    return Ok(()); // no representative other than the principal one is allowed
+                }
+                let mut local = [0.0; MAX_THETA];
                 if self.gp.local_target_mean_into(x, &mut local[..n])? >= BRANCH_MIN_WEIGHT {
                     self.modulation.nearest_bounded_representative(target, &local[..n], BRANCH_OVERLAP)?;
                 }
