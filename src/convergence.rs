@@ -116,7 +116,23 @@ impl VerdictCounts {
         }
     }
 
-    fn add(&mut self, v: CellVerdict) {
+    /// `reached / total` in percent, 100 for none. O(1).
+    pub fn converged_percent(&self) -> f64 {
+        let total = self.total();
+        if total == 0 { 100.0 } else { 100.0 * self.reached as f64 / total as f64 }
+    }
+
+    /// Adds another set's counts. O(1).
+    pub fn merge(&mut self, other: &Self) {
+        self.reached += other.reached;
+        self.cycle += other.cycle;
+        self.stall += other.stall;
+        self.too_slow += other.too_slow;
+        self.diverged += other.diverged;
+    }
+
+    /// Counts one verdict. O(1).
+    pub fn add(&mut self, v: CellVerdict) {
         match v {
             CellVerdict::Reached => self.reached += 1,
             CellVerdict::Cycle => self.cycle += 1,
@@ -458,24 +474,33 @@ impl ConvergenceJob {
 
     /// The verdict of the rollout in the buffer.
     fn judge(&self, attractor: &[f64]) -> CellVerdict {
-        match classify(&self.buffer, attractor, &self.stability) {
-            Verdict::Reached => CellVerdict::Reached,
-            Verdict::Cycle => CellVerdict::Cycle,
-            Verdict::Diverged => CellVerdict::Diverged,
-            Verdict::Timeout => {
-                let window = self.stall_window * self.stability.rollout().get().horizon;
-                if tail_length(&self.buffer, window) < self.stall_distance {
-                    CellVerdict::Stall
-                } else {
-                    CellVerdict::TooSlow
-                }
-            }
-        }
+        let window = self.stall_window * self.stability.rollout().get().horizon;
+        judge(&self.buffer, attractor, &self.stability, window, self.stall_distance)
     }
 }
 
-/// Path length of `rollout` over its last `window` time units. O(len), no allocation.
-fn tail_length(rollout: &Rollout, window: f64) -> f64 {
+/// The verdict of a finished rollout: [`classify`]'s, with a timeout split into [`CellVerdict::Stall`]
+/// (its path over the last `stall_window` time units is shorter than `stall_distance`) and
+/// [`CellVerdict::TooSlow`]. O(len).
+pub fn judge(
+    rollout: &Rollout,
+    attractor: &[f64],
+    stability: &ValidStabilityParams,
+    stall_window: f64,
+    stall_distance: f64,
+) -> CellVerdict {
+    match classify(rollout, attractor, stability) {
+        Verdict::Reached => CellVerdict::Reached,
+        Verdict::Cycle => CellVerdict::Cycle,
+        Verdict::Diverged => CellVerdict::Diverged,
+        Verdict::Timeout if tail_length(rollout, stall_window) < stall_distance => CellVerdict::Stall,
+        Verdict::Timeout => CellVerdict::TooSlow,
+    }
+}
+
+/// Path length of `rollout` over its last `window` time units (the segment that straddles the
+/// window's start counted whole). O(len), no allocation.
+pub fn tail_length(rollout: &Rollout, window: f64) -> f64 {
     let times = rollout.times();
     let t_end = times.last().copied().unwrap_or(0.0);
     let from = times.partition_point(|&t| t < t_end - window).saturating_sub(1);

@@ -3,7 +3,7 @@
 
 use gpmds::dynamics::{BaseDynamics, LinearDynamics};
 use gpmds::evaluation::{
-    BaseChoice, DisplacedParams, EvalParams, Fate, evaluate, fit_base, held_out, score, train_gpmds,
+    BaseChoice, CellVerdict, DisplacedParams, EvalParams, evaluate, fit_base, held_out, score, train_gpmds,
 };
 use gpmds::integrate::Outcome;
 use gpmds::lasa::parse_lasa;
@@ -207,8 +207,8 @@ fn displaced_starts_are_counted_for_both_systems() {
     assert_eq!(b.grid.total(), g.grid.total());
     assert!(b.grid.total() >= 24);
     assert!(b.all().reached == b.all().total() && b.failures.is_empty(), "the linear base converges: {b:?}");
-    assert_eq!(g.failures.len(), g.all().failed());
-    assert!(g.failures.iter().all(|f| f.fate != Fate::Reached));
+    assert_eq!(g.failures.len(), g.all().failing());
+    assert!(g.failures.iter().all(|f| f.fate != CellVerdict::Reached));
 }
 
 fn lasa_shape(name: &str) -> Option<gpmds::lasa::LasaShape> {

@@ -11,18 +11,19 @@
 //! [`ValidStabilityParams`], [`crate::stability::classify`] on the same rollout), with the
 //! [`Integrator`] of [`DisplacedParams`] (by default the adaptive Dormand–Prince method, largest step
 //! 10 `dt`; or RK4 at the mean demonstration step `dt`), horizon `horizon_factor * T_mean` (`T_mean` the
-//! mean demonstration duration), reach ball = the evaluation's reach radius. A [`Verdict::Timeout`] is split by what the
+//! mean demonstration duration), reach ball = the evaluation's reach radius. A [`crate::stability::Verdict::Timeout`] is split by what the
 //! trajectory did during its last `stall_window * horizon` seconds: a path shorter than the reach radius
 //! is a **stall** (it ended nearly at rest away from the attractor: a spurious equilibrium or a dead
 //! slow zone), a longer one is **too slow** (still moving when the horizon ran out).
 
+use crate::convergence::{CellVerdict, VerdictCounts, judge};
 use crate::dynamics::Dynamics;
 use crate::error::{Error, Result};
 use crate::geometry::Rect;
 use crate::grid::Grid;
 use crate::integrate::{Method, Rollout, RolloutParams, rollout_into};
 use crate::recorded::Demonstration2;
-use crate::stability::{StabilityParams, ValidStabilityParams, Verdict, classify};
+use crate::stability::{StabilityParams, ValidStabilityParams};
 
 /// How displaced starts are integrated; `dt` is the mean demonstration step.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -120,96 +121,29 @@ impl DisplacedParams {
     }
 }
 
-/// What happened to one displaced start.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Fate {
-    /// Entered the reach ball within the horizon.
-    Reached,
-    /// Closed a loop without approaching the attractor ([`Verdict::Cycle`]).
-    Cycle,
-    /// Timed out nearly at rest (path over the stall window shorter than the reach radius).
-    Stall,
-    /// Timed out while still moving.
-    TooSlow,
-    /// Escaped or produced non-finite values ([`Verdict::Diverged`]).
-    Diverged,
-}
-
-/// Counts per [`Fate`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct FateCounts {
-    /// Starts that reached the attractor.
-    pub reached: usize,
-    /// Starts caught in a cycle.
-    pub cycle: usize,
-    /// Starts that stalled.
-    pub stall: usize,
-    /// Starts still moving at the horizon.
-    pub too_slow: usize,
-    /// Starts that diverged.
-    pub diverged: usize,
-}
-
-impl FateCounts {
-    /// Total number of starts.
-    pub fn total(&self) -> usize {
-        self.reached + self.cycle + self.stall + self.too_slow + self.diverged
-    }
-
-    /// Starts that did not reach.
-    pub fn failed(&self) -> usize {
-        self.total() - self.reached
-    }
-
-    /// `reached / total` in percent, 100 for no starts.
-    pub fn converged_percent(&self) -> f64 {
-        if self.total() == 0 { 100.0 } else { 100.0 * self.reached as f64 / self.total() as f64 }
-    }
-
-    /// Counts one start. O(1).
-    pub fn add(&mut self, fate: Fate) {
-        match fate {
-            Fate::Reached => self.reached += 1,
-            Fate::Cycle => self.cycle += 1,
-            Fate::Stall => self.stall += 1,
-            Fate::TooSlow => self.too_slow += 1,
-            Fate::Diverged => self.diverged += 1,
-        }
-    }
-
-    /// Adds another set's counts. O(1).
-    pub fn merge(&mut self, other: &Self) {
-        self.reached += other.reached;
-        self.cycle += other.cycle;
-        self.stall += other.stall;
-        self.too_slow += other.too_slow;
-        self.diverged += other.diverged;
-    }
-}
-
 /// One start and its fate.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StartFate {
     /// The start, data units.
     pub start: [f64; 2],
     /// What happened to it.
-    pub fate: Fate,
+    pub fate: CellVerdict,
 }
 
 /// Counts of the two start sets for one system, and every failing start (for figures).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Convergence {
     /// Ring starts around the demonstration starts.
-    pub ring: FateCounts,
+    pub ring: VerdictCounts,
     /// Grid starts.
-    pub grid: FateCounts,
+    pub grid: VerdictCounts,
     /// Starts (of both sets) that did not reach, in rollout order.
     pub failures: Vec<StartFate>,
 }
 
 impl Convergence {
     /// Ring and grid together.
-    pub fn all(&self) -> FateCounts {
+    pub fn all(&self) -> VerdictCounts {
         let mut c = self.ring;
         c.merge(&self.grid);
         c
@@ -324,7 +258,7 @@ pub fn stability_params(
     .check()
 }
 
-/// Rolls out every start and returns its [`Fate`] (the [`classify`] verdict, timeouts split by the
+/// Rolls out every start and returns its [`CellVerdict`] ([`judge`]: the [`crate::stability::classify`] verdict, timeouts split by the
 /// stall rule of the module docs). Cost: one rollout per start (at most `horizon / dt` RK4 steps, buffer
 /// reused) plus O(len) for the cycle and stall rules. Errors: those of the rollout (non-finite start).
 pub fn fates<D: Dynamics + ?Sized>(
@@ -340,35 +274,10 @@ pub fn fates<D: Dynamics + ?Sized>(
     let mut out = Vec::with_capacity(starts.len());
     for start in starts {
         rollout_into(field, start, rollout_params, &mut buffer)?;
-        let fate = match classify(&buffer, &attractor, params) {
-            Verdict::Reached => Fate::Reached,
-            Verdict::Cycle => Fate::Cycle,
-            Verdict::Diverged => Fate::Diverged,
-            Verdict::Timeout => {
-                if tail_length(&buffer, stall_window * horizon) < stall_distance {
-                    Fate::Stall
-                } else {
-                    Fate::TooSlow
-                }
-            }
-        };
+        let fate = judge(&buffer, &attractor, params, stall_window * horizon, stall_distance);
         out.push(StartFate { start: *start, fate });
     }
     Ok(out)
-}
-
-/// Path length of the part of `rollout` after time `t_end - window`. O(len).
-pub fn tail_length(rollout: &Rollout, window: f64) -> f64 {
-    let times = rollout.times();
-    let Some(&t_end) = times.last() else { return 0.0 };
-    let from = times.partition_point(|&t| t < t_end - window);
-    let mut length = 0.0;
-    for k in from.max(1)..rollout.len() {
-        if let (Some(a), Some(b)) = (rollout.point(k - 1), rollout.point(k)) {
-            length += a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt();
-        }
-    }
-    length
 }
 
 /// The displaced-start protocol for one system: ring and grid starts of the module docs, rolled out
@@ -402,7 +311,7 @@ pub fn convergence<D: Dynamics + ?Sized>(
     for (starts, counts) in [(&ring, &mut out.ring), (&grid, &mut out.grid)] {
         for sf in fates(field, starts, &params, p.stall_window)? {
             counts.add(sf.fate);
-            if sf.fate != Fate::Reached {
+            if sf.fate != CellVerdict::Reached {
                 out.failures.push(sf);
             }
         }
@@ -414,7 +323,7 @@ pub fn convergence<D: Dynamics + ?Sized>(
 mod tests {
     use super::*;
     use crate::dynamics::LinearDynamics;
-    use crate::stability::check_starts;
+    use crate::stability::{Verdict, check_starts};
 
     /// A stable linear focus with a ring of zero velocity at radius 2 (a circle of spurious equilibria)
     /// and a limit cycle at radius 4: `xdot = g(|x|) A x`, `A` a spiral, `g` vanishing at 2.
@@ -487,7 +396,7 @@ mod tests {
         let starts = [[1.0, 0.5], [2.6, 0.0], [5.0, 0.0]];
         let got = fates(&Rings, &starts, &params, 0.1).unwrap();
         let kinds: Vec<_> = got.iter().map(|s| s.fate).collect();
-        assert_eq!(kinds, vec![Fate::Reached, Fate::Stall, Fate::Cycle]);
+        assert_eq!(kinds, vec![CellVerdict::Reached, CellVerdict::Stall, CellVerdict::Cycle]);
         let core = check_starts(&Rings, &starts, &params).unwrap();
         assert_eq!(
             core.starts.iter().map(|s| s.verdict).collect::<Vec<_>>(),
@@ -496,7 +405,7 @@ mod tests {
         // A slow but moving start: the linear system at rate 0.02 does not reach within 40 s.
         let slow = LinearDynamics::planar(0.02, 0.0, [0.0, 0.0]).unwrap();
         let got = fates(&slow, &[[3.0, 0.0]], &params, 0.1).unwrap();
-        assert_eq!(got[0].fate, Fate::TooSlow);
+        assert_eq!(got[0].fate, CellVerdict::TooSlow);
     }
 
     #[test]

@@ -32,7 +32,8 @@ pub mod heldout;
 pub mod reach;
 mod table;
 
-pub use displaced::{Convergence, DisplacedParams, Fate, FateCounts, Integrator};
+pub use crate::convergence::{CellVerdict, VerdictCounts};
+pub use displaced::{Convergence, DisplacedParams, Integrator};
 pub use heldout::{HeldOutRun, HeldOutSummary, held_out};
 pub use reach::ReachStats;
 pub use table::{

@@ -2,7 +2,7 @@
 
 use std::fmt::Write as _;
 
-use super::{FateCounts, HeldOutSummary, ReachStats, Scores};
+use super::{HeldOutSummary, ReachStats, Scores, VerdictCounts};
 
 /// Label of the row made by [`mean_row`].
 pub const MEAN_LABEL: &str = "mean";
@@ -11,18 +11,18 @@ pub const MEAN_LABEL: &str = "mean";
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct DisplacedRow {
     /// The base, ring starts.
-    pub base_ring: FateCounts,
+    pub base_ring: VerdictCounts,
     /// The base, grid starts.
-    pub base_grid: FateCounts,
+    pub base_grid: VerdictCounts,
     /// GP-MDS, ring starts.
-    pub gpmds_ring: FateCounts,
+    pub gpmds_ring: VerdictCounts,
     /// GP-MDS, grid starts.
-    pub gpmds_grid: FateCounts,
+    pub gpmds_grid: VerdictCounts,
 }
 
 impl DisplacedRow {
     /// Ring and grid together, base then GP-MDS.
-    pub fn totals(&self) -> (FateCounts, FateCounts) {
+    pub fn totals(&self) -> (VerdictCounts, VerdictCounts) {
         let (mut b, mut g) = (self.base_ring, self.gpmds_ring);
         b.merge(&self.base_grid);
         g.merge(&self.gpmds_grid);
@@ -88,7 +88,7 @@ fn opt(v: Option<f64>) -> String {
     v.map_or_else(String::new, |v| format!("{v:.4}"))
 }
 
-fn fate_csv(c: &FateCounts) -> String {
+fn fate_csv(c: &VerdictCounts) -> String {
     format!("{},{},{},{},{},{}", c.reached, c.cycle, c.stall, c.too_slow, c.diverged, c.total())
 }
 
@@ -278,7 +278,7 @@ pub fn reach_table(rows: &[ShapeRow]) -> String {
     out
 }
 
-fn fate_cells(ring: &FateCounts, grid: &FateCounts) -> String {
+fn fate_cells(ring: &VerdictCounts, grid: &VerdictCounts) -> String {
     let mut all = *ring;
     all.merge(grid);
     format!(
@@ -523,7 +523,7 @@ mod tests {
 
     fn row(name: &str, v: f64, reached: usize) -> ShapeRow {
         let s = Scores { vrmse: v, edot: v / 10.0, dtwd: 2.0 * v, sea: 100.0 * v, reach: reach(reached) };
-        let c = FateCounts { reached: 50, cycle: 3, stall: 1, too_slow: 2, diverged: 0 };
+        let c = VerdictCounts { reached: 50, cycle: 3, stall: 1, too_slow: 2, diverged: 0 };
         ShapeRow {
             name: name.into(),
             collected: 10.0 * v,

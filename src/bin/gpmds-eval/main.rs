@@ -235,7 +235,7 @@ fn evaluate_shape(a: &args::Args, name: &str, params: &CheckedEvalParams) -> Res
 fn title(a: &args::Args, name: &str, eval: &Evaluation) -> String {
     let failed = eval.gpmds_convergence.as_ref().map_or_else(String::new, |c| {
         let all = c.all();
-        format!("  displaced fail (x) {}/{}", all.failed(), all.total())
+        format!("  displaced fail (x) {}/{}", all.failing(), all.total())
     });
     format!(
         "{name} ({}{})  e_dot {:.2} -> {:.2}  M {}{failed}",

@@ -6,7 +6,7 @@
 use std::path::Path;
 
 use gpmds::dynamics::Dynamics as _;
-use gpmds::evaluation::{Evaluation, Fate};
+use gpmds::evaluation::{CellVerdict, Evaluation};
 use gpmds::field::{SpacingParams, evenly_spaced_streamlines};
 use gpmds::geometry::Rect;
 use gpmds::recorded::Demonstration2;
@@ -127,7 +127,7 @@ pub fn draw(path: &Path, title: &str, demos: &[Demonstration2], eval: &Evaluatio
         let shown = |diverged: bool| {
             conv.failures
                 .iter()
-                .filter(move |f| rect.contains(f.start) && (f.fate == Fate::Diverged) == diverged)
+                .filter(move |f| rect.contains(f.start) && (f.fate == CellVerdict::Diverged) == diverged)
                 .map(|f| (f.start[0], f.start[1]))
         };
         chart.draw_series(shown(false).map(|p| Cross::new(p, 6, failing.stroke_width(3)))).map_err(plot)?;
