@@ -3,7 +3,7 @@
 #![allow(missing_docs, clippy::unwrap_used, clippy::expect_used)]
 
 use criterion::{BatchSize, BenchmarkId, Criterion, criterion_group, criterion_main};
-use gpmds::gp::{GaussianProcess, GpParams};
+use gpmds::gp::{GaussianProcess, GpParams, Refactor};
 use nalgebra::DMatrix;
 use rand::rngs::StdRng;
 use rand::{Rng as _, SeedableRng as _};
@@ -101,5 +101,36 @@ fn bench_grid(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_add, bench_grid);
+/// `set_params` (today's refactor: the factor rebuilt row by row, O(M^3 / 6)) against nalgebra's dense
+/// Cholesky of the same K with the same solve, and the resumable `Refactor` run to completion.
+fn bench_refactor(c: &mut Criterion) {
+    let mut group = c.benchmark_group("refactor");
+    group.sample_size(10);
+    let new = GpParams { length_scale: 0.15, ..PARAMS };
+    for m in [500, 1000, 2000] {
+        let (gp, _) = trained(m);
+        group.bench_with_input(BenchmarkId::new("set_params", m), &m, |b, _| {
+            b.iter_batched(
+                || gp.clone(),
+                |mut g| g.set_params(black_box(new)).unwrap(),
+                BatchSize::LargeInput,
+            )
+        });
+        group.bench_with_input(BenchmarkId::new("refactor_steps_8ms_budget", m), &m, |b, _| {
+            b.iter(|| {
+                let mut job = Refactor::new(&gp, new).unwrap();
+                while !job.step(2.0e6).unwrap() {}
+                job.finish().unwrap()
+            })
+        });
+        let xs: Vec<[f64; 2]> = (0..m).map(|i| [gp.input(i)[0], gp.input(i)[1]]).collect();
+        let ys: Vec<[f64; 2]> = (0..m).map(|i| [gp.target(i)[0], gp.target(i)[1]]).collect();
+        group.bench_with_input(BenchmarkId::new("nalgebra_dense", m), &m, |b, _| {
+            b.iter(|| naive_refit(&xs, &ys))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench_add, bench_grid, bench_refactor);
 criterion_main!(benches);

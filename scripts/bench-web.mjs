@@ -1,7 +1,7 @@
-// Runs the app's scripted drawing benchmark (`?bench=draw`) in headless chromium against dist/
-// (build it first: `trunk build --release`) and prints each run's report as JSON.
+// Runs one of the app's scripted benchmarks (`?bench=draw` by default) in headless chromium against
+// dist/ (build it first: `trunk build --release`) and prints each run's report as JSON.
 // Usage: node scripts/bench-web.mjs [runs] [query]   e.g. `3 off=heat,particles` (display layers off);
-// CHROMIUM_PATH overrides /usr/bin/chromium.
+// GPMDS_BENCH=slider runs the length-scale slider bench instead; CHROMIUM_PATH overrides /usr/bin/chromium.
 import fs from 'node:fs/promises';
 import os from 'node:os';
 import path from 'node:path';
@@ -20,7 +20,7 @@ try {
   for (let r = 0; r < runs; r++) {
     const page = await context.newPage();
     page.on('pageerror', (err) => console.error(`page error: ${err}`));
-    const s = await runBench(page, server.url, { query });
+    const s = await runBench(page, server.url, { kind: process.env.GPMDS_BENCH ?? 'draw', query });
     console.log(JSON.stringify({ run: r + 1, load: os.loadavg()[0].toFixed(2), ...s.bench }));
     await page.close();
   }

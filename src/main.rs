@@ -19,7 +19,8 @@ fn main() -> eframe::Result {
         options,
         Box::new(|cc| {
             gpmds::app::GpmdsApp::setup_context(&cc.egui_ctx);
-            let bench = std::env::var("GPMDS_BENCH").is_ok_and(|v| v == "draw");
+            let bench =
+                std::env::var("GPMDS_BENCH").ok().and_then(|v| gpmds::app::bench::BenchKind::from_name(&v));
             let app = gpmds::app::GpmdsApp::new().restore(cc.storage).with_bench(bench);
             Ok(Box::new(app.with_exit_after(exit_after)))
         }),

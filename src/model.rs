@@ -14,6 +14,9 @@ use crate::guards::GuardParams;
 use crate::modulation::Modulation;
 use crate::selection::{Decision, Reason, SelectionParams};
 
+mod params_job;
+pub use params_job::GpParamsJob;
+
 /// Largest theta length (3-D: axis-angle + kappa).
 const MAX_THETA: usize = 4;
 

@@ -13,7 +13,7 @@ use crate::demonstration::{CheckedDemoParams, DemoParams, StrokeBuilder, Trainin
 use crate::dynamics::BaseDynamics;
 use crate::error::{Error, Result};
 use crate::io::{check_header, parse_json};
-use crate::model::{GpMds, ModelSettings};
+use crate::model::{GpMds, GpParamsJob, ModelSettings};
 use crate::selection::Decision;
 
 /// Format tag of session files.
@@ -340,6 +340,13 @@ impl Session {
         } else {
             self.model.set_settings(settings)
         }
+    }
+
+    /// Applies a GP hyperparameter change prepared with [`GpMds::begin_gp_params`] on this session's
+    /// model (the non-blocking form of [`Session::set_settings`] for the GP part). `Ok(false)`, and no
+    /// change, if the model changed since the job started. O(the job's remaining work).
+    pub fn finish_gp_params(&mut self, job: GpParamsJob) -> Result<bool> {
+        self.model.finish_gp_params(job)
     }
 
     /// New stroke-processing parameters (apply to the next strokes).

@@ -458,3 +458,55 @@ fn the_convergence_layer_shades_a_circulation_drawn_against_the_flow_and_switche
     assert_eq!(h.state().status().convergence, None, "switched off");
     assert_eq!(image_meshes(&h), 0, "nothing painted once off");
 }
+
+/// A session holding at least `m` selected points: curved strokes across the view, offered whole.
+fn large_session(h: &Harness<'_, GpmdsApp>, m: usize) -> gpmds::session::Session {
+    let mut session = h.state().session().clone();
+    let mut k = 0u32;
+    while session.model().len() < m {
+        let (c, a0) = (f64::from(k % 9) * 0.37 - 1.5, f64::from(k) * 2.4);
+        let pairs = (0..40)
+            .map(|i| {
+                let a = a0 + 0.08 * f64::from(i);
+                let x = vec![c + 0.3 * a.cos(), f64::from(k % 7) * 0.4 - 1.2 + 0.3 * a.sin()];
+                gpmds::demonstration::TrainingPair { x, xdot: vec![-0.8 * a.sin(), 0.8 * a.cos()] }
+            })
+            .collect();
+        session.add_pairs(pairs).unwrap();
+        k += 1;
+        assert!(k < 500, "the strokes stopped adding points at M = {}", session.model().len());
+    }
+    session
+}
+
+#[test]
+fn the_length_scale_slider_previews_at_once_and_lands_on_the_exact_model() {
+    let mut h = harness();
+    let session = large_session(&h, 400);
+    h.state_mut().replace_session(session.clone());
+    h.run_steps(2);
+    let old = h.state().model().settings().gp;
+    let new_l = 2.0 * old.length_scale;
+    let rebuilds = h.state().status().render_rebuilds;
+    h.state_mut().controls_mut().model.length_scale = new_l;
+    h.state_mut().apply_model_sliders();
+    h.step();
+    let status = h.state().status().clone();
+    assert!(status.refactor.running, "{:?}", status.refactor);
+    assert_eq!(status.refactor.rows, h.state().model().len());
+    assert!(status.render_rebuilds > rebuilds, "the preview is drawn in the same frame");
+    assert_eq!(h.state().model().settings().gp, old, "the exact model is not in place yet");
+    let mut frames = 0;
+    while h.state().status().refactor.running {
+        h.step();
+        frames += 1;
+        assert!(frames < 2000, "the refactor never completed");
+    }
+    let mut exact = session;
+    let gp = gpmds::gp::GpParams { length_scale: new_l, ..old };
+    exact.set_settings(gpmds::model::ModelSettings { gp, ..*exact.model().settings() }, false).unwrap();
+    let app = h.state();
+    assert_eq!(app.model().settings().gp, gp);
+    assert_eq!(app.model().gp().weights(), exact.model().gp().weights());
+    assert!(app.status().refactor.last_ms.is_some() && app.status().last_error.is_none());
+}

@@ -1,4 +1,5 @@
-//! The scripted drawing benchmark (`?bench=draw` on the web, `GPMDS_BENCH=draw` natively).
+//! The scripted benchmarks: drawing (`?bench=draw` on the web, `GPMDS_BENCH=draw` natively) and the
+//! length-scale slider (`?bench=slider`, `GPMDS_BENCH=slider`).
 //!
 //! Phase "fill" offers synthetic curved strokes (as whole demonstrations) until the GP holds about
 //! [`TARGET_SELECTED`] points. Phase "warm" draws the measured pen stroke once, unmeasured, and undoes
@@ -10,6 +11,12 @@
 //! path as real input, and records every frame's CPU time (eframe's `frame.info().cpu_usage`: the
 //! wall time of the app's update, tessellation and painting) and the time from each accepted point to
 //! the rebuilt field. The report goes to the status and the log.
+//!
+//! The slider bench shares the fill phase, then phase "slide" drags the length scale over
+//! [`SLIDE_FRAMES`] frames (one change per frame, `l0 (1 + k / SLIDE_FRAMES)`: to twice the starting
+//! `l`, as a hand on the slider for 1.5 s) and records each frame's CPU time and parts; phase
+//! "settle" then waits, recording frame times, until the exact model is in place, and reports the
+//! time from the last change to it (`exact_after_ms`).
 
 use crate::demonstration::TrainingPair;
 
@@ -24,6 +31,38 @@ pub const DRAW_FRAMES: usize = 240;
 const FILL_PER_FRAME: usize = 3;
 /// Give up filling after this many strokes.
 const MAX_FILL_STROKES: usize = 800;
+/// Slider changes of the slider bench (one per frame).
+pub const SLIDE_FRAMES: usize = 90;
+/// The settle phase gives up after this many frames.
+const MAX_SETTLE_FRAMES: usize = 3000;
+
+/// Which scripted benchmark.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BenchKind {
+    /// A pen stroke at M = 1000 (`draw`).
+    Draw,
+    /// A length-scale slider drag at M = 1000 (`slider`).
+    Slider,
+}
+
+impl BenchKind {
+    /// The kind named in a URL or environment variable (`draw`, `slider`).
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "draw" => Some(Self::Draw),
+            "slider" => Some(Self::Slider),
+            _ => None,
+        }
+    }
+
+    /// The name, as reported in the status.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Draw => "draw",
+            Self::Slider => "slider",
+        }
+    }
+}
 
 /// What the app should do this frame on behalf of the bench.
 #[derive(Debug, Clone, PartialEq)]
@@ -38,6 +77,8 @@ pub enum BenchStep {
     End,
     /// Undo the last stroke (the warm-up one).
     Undo,
+    /// Set the length-scale slider to this value and apply it as the panel does.
+    SetLengthScale(f64),
     /// Nothing.
     Idle,
 }
@@ -45,6 +86,12 @@ pub enum BenchStep {
 /// The benchmark state machine.
 #[derive(Debug, Clone)]
 pub struct Bench {
+    kind: BenchKind,
+    /// The model's length scale and whether a hyperparameter change is running, this frame.
+    length_scale: f64,
+    refactor_running: bool,
+    /// The length scale when the slide began.
+    slide_from: f64,
     fill_strokes: usize,
     /// Pen samples fed so far in the current stroke (warm-up or measured).
     draw_frame: usize,
@@ -66,6 +113,10 @@ pub struct Bench {
 impl Default for Bench {
     fn default() -> Self {
         Self {
+            kind: BenchKind::Draw,
+            length_scale: 0.0,
+            refactor_running: false,
+            slide_from: 0.0,
             fill_strokes: 0,
             draw_frame: 0,
             warm_cpu: Vec::with_capacity(DRAW_FRAMES + 8),
@@ -74,7 +125,7 @@ impl Default for Bench {
             parts: Vec::with_capacity(DRAW_FRAMES + 8),
             starts: Vec::with_capacity(DRAW_FRAMES + 8),
             cpu: Vec::with_capacity(DRAW_FRAMES + 8),
-            report: BenchReport { phase: "fill", ..BenchReport::default() },
+            report: BenchReport { kind: "draw", phase: "fill", ..BenchReport::default() },
             rng: 0x2545_F491_4F6C_DD1D,
         }
     }
@@ -86,6 +137,20 @@ pub fn pen_at(t: f64) -> [f64; 2] {
 }
 
 impl Bench {
+    /// A benchmark of the given kind.
+    pub fn new(kind: BenchKind) -> Self {
+        let mut b = Self { kind, ..Self::default() };
+        b.report.kind = kind.name();
+        b
+    }
+
+    /// What the slider bench needs to know of the app each frame, before [`Bench::tick`]: the
+    /// model's length scale and whether a hyperparameter change is still running.
+    pub fn observe(&mut self, length_scale: f64, refactor_running: bool) {
+        self.length_scale = length_scale;
+        self.refactor_running = refactor_running;
+    }
+
     fn uniform(&mut self) -> f64 {
         self.rng ^= self.rng << 13;
         self.rng ^= self.rng >> 7;
@@ -118,6 +183,13 @@ impl Bench {
         match self.report.phase {
             "fill" => {
                 if selected >= TARGET_SELECTED || self.fill_strokes >= MAX_FILL_STROKES {
+                    self.report.selected = selected;
+                    if self.kind == BenchKind::Slider {
+                        self.report.phase = "slide";
+                        self.slide_from = self.length_scale;
+                        self.draw_frame = 0;
+                        return BenchStep::Idle;
+                    }
                     self.report.phase = "warm";
                     return BenchStep::Begin;
                 }
@@ -150,7 +222,41 @@ impl Bench {
                     BenchStep::End
                 }
             },
+            "slide" => {
+                if self.draw_frame > 0
+                    && let Some(ms) = cpu_ms
+                {
+                    self.cpu.push(ms);
+                }
+                self.draw_frame += 1;
+                if self.draw_frame > SLIDE_FRAMES {
+                    self.report.phase = "settle";
+                    self.draw_frame = 0;
+                    return BenchStep::Idle;
+                }
+                self.measuring = true;
+                BenchStep::SetLengthScale(
+                    self.slide_from * (1.0 + self.draw_frame as f64 / SLIDE_FRAMES as f64),
+                )
+            }
+            "settle" => {
+                if let Some(ms) = cpu_ms {
+                    self.warm_cpu.push(ms);
+                }
+                self.draw_frame += 1;
+                if !self.refactor_running || self.draw_frame > MAX_SETTLE_FRAMES {
+                    self.finish();
+                }
+                BenchStep::Idle
+            }
             _ => BenchStep::Idle,
+        }
+    }
+
+    /// Records the wall time from the last slider change to the exact model (slider bench).
+    pub fn record_exact_after(&mut self, ms: Option<f32>) {
+        if self.report.phase == "done" && self.kind == BenchKind::Slider {
+            self.report.exact_after_ms = ms;
         }
     }
 
@@ -204,6 +310,22 @@ impl Bench {
         r.max = percentile(&self.cpu, 1.0);
         r.reflect_ms_p95 = self.reflect.percentile(0.95);
         r.reflect_frames = 0;
+        if self.kind == BenchKind::Slider {
+            r.settle_frames = self.warm_cpu.len();
+            r.settle_max = percentile(&self.warm_cpu, 1.0);
+            log::info!(
+                "gpmds bench=slider: {} slider frames with M ~ {}: frame CPU p50 {:?} ms, p95 {:?} ms, \
+                 max {:?} ms; then {} frames (max {:?} ms) until the exact model",
+                r.frames,
+                r.selected,
+                r.p50,
+                r.p95,
+                r.max,
+                r.settle_frames,
+                r.settle_max
+            );
+            return;
+        }
         log::info!(
             "gpmds bench=draw: {} frames with M ~ {}: frame CPU p50 {:?} ms, p95 {:?} ms, max {:?} ms \
              (warm-up stroke p95 {:?} ms); \
@@ -230,6 +352,43 @@ impl Bench {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_slider_bench_fills_drags_the_length_scale_then_waits_for_the_exact_model() {
+        let mut b = Bench::new(BenchKind::Slider);
+        b.observe(0.15, false);
+        assert!(matches!(b.tick(None, 0), BenchStep::Fill(_)));
+        assert_eq!(b.tick(None, TARGET_SELECTED), BenchStep::Idle);
+        assert_eq!(b.report().phase, "slide");
+        let mut values = Vec::new();
+        loop {
+            b.observe(0.15, true);
+            match b.tick(Some(values.len() as f32), TARGET_SELECTED) {
+                BenchStep::SetLengthScale(l) => values.push(l),
+                BenchStep::Idle => break,
+                other => panic!("unexpected {other:?}"),
+            }
+        }
+        assert_eq!(values.len(), SLIDE_FRAMES);
+        assert!(values.windows(2).all(|w| w[1] > w[0]), "one drag to the right");
+        assert!((values[SLIDE_FRAMES - 1] - 0.3).abs() < 1e-12 && values[0] > 0.15);
+        assert_eq!(b.report().phase, "settle");
+        for _ in 0..5 {
+            b.observe(0.15, true);
+            assert_eq!(b.tick(Some(3.0), TARGET_SELECTED), BenchStep::Idle);
+            assert!(!b.report().done);
+        }
+        b.observe(0.15, false);
+        b.tick(Some(2.0), TARGET_SELECTED);
+        b.record_exact_after(Some(120.0));
+        let r = b.report();
+        assert!(r.done && r.kind == "slider");
+        assert_eq!((r.frames, r.settle_frames), (SLIDE_FRAMES, 6));
+        assert_eq!((r.p95, r.max), (Some(86.0), Some(90.0)), "slider frames 1..=90 ms, nearest rank");
+        assert_eq!((r.settle_max, r.exact_after_ms, r.selected), (Some(3.0), Some(120.0), TARGET_SELECTED));
+        assert_eq!(BenchKind::from_name("slider"), Some(BenchKind::Slider));
+        assert_eq!(BenchKind::from_name("nope"), None);
+    }
 
     #[test]
     fn the_bench_fills_warms_up_undoes_then_measures_the_same_stroke() {

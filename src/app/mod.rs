@@ -20,6 +20,7 @@ mod heatmap;
 mod help;
 mod legend;
 mod live_means;
+mod params_change;
 mod particles;
 pub mod render;
 pub mod status;
@@ -44,12 +45,13 @@ use crate::session::{Operation, Session};
 use egui::emath::RectTransform;
 use egui::{Align2, Color32, FontId, Key, Modifiers, Pos2, Shape, Stroke, Ui};
 
-use bench::{Bench, BenchStep};
+use bench::{Bench, BenchKind, BenchStep};
 use canvas::{CanvasInteraction, Sample, View, WorldRect, screen_of};
 use controls::{Changes, Controls, FitProgress, Mode, ModelSliders, PanelInfo, app_model_settings};
 use convergence::ConvergenceLayer;
 use frame_parts::{FrameParts, Lap};
 use heatmap::HeatTexture;
+use params_change::{LiveParams, Step as ParamsStep};
 use particles::{MAX_PARTICLES, Particles};
 use render::{FieldKey, LineStyle, RenderCache};
 use status::{FrameTimes, StatusReport};
@@ -129,6 +131,8 @@ pub struct GpmdsApp {
     picked: Option<usize>,
     fit: Option<RunningFit>,
     fit_progress: Option<FitProgress>,
+    /// GP hyperparameter changes: preview shown at once, exact refactor spread over frames.
+    live_params: LiveParams,
     bench: Option<Bench>,
     exit_after: Option<ExitAfter>,
     pending_example: Option<usize>,
@@ -195,6 +199,7 @@ impl GpmdsApp {
             picked: None,
             fit: None,
             fit_progress: None,
+            live_params: LiveParams::default(),
             bench: None,
             exit_after: None,
             pending_example: None,
@@ -224,10 +229,10 @@ impl GpmdsApp {
         self
     }
 
-    /// Runs the scripted drawing benchmark (see [`bench`]) from the next frame on.
-    pub fn with_bench(mut self, on: bool) -> Self {
-        self.bench = on.then(Bench::default);
-        self.persist &= !on;
+    /// Runs a scripted benchmark (see [`bench`]) from the next frame on.
+    pub fn with_bench(mut self, kind: Option<BenchKind>) -> Self {
+        self.bench = kind.map(Bench::new);
+        self.persist &= kind.is_none();
         self
     }
 
@@ -619,6 +624,7 @@ impl GpmdsApp {
         self.apply(changes);
         self.data_frame(&ui.ctx().clone(), data_action, session_action);
         self.step_fit();
+        self.step_params_change();
         self.keyboard(ui);
         // No fill: the canvas background is the clear colour (see `clear_color`), which saves the
         // renderer one blended quad over the whole canvas every frame.
@@ -667,7 +673,9 @@ impl GpmdsApp {
 
     fn run_bench(&mut self, cpu_ms: Option<f32>) {
         let Some(bench) = self.bench.as_mut() else { return };
+        bench.observe(self.session.model().settings().gp.length_scale, self.live_params.is_running());
         let step = bench.tick(cpu_ms, self.session.model().len());
+        bench.record_exact_after(self.live_params.status().last_ms);
         match step {
             BenchStep::Fill(strokes) => {
                 for pairs in strokes {
@@ -690,6 +698,10 @@ impl GpmdsApp {
             }
             BenchStep::End => self.end_stroke(),
             BenchStep::Undo => self.undo(),
+            BenchStep::SetLengthScale(l) => {
+                self.controls.model.length_scale = l;
+                self.apply_model(false);
+            }
             BenchStep::Idle => {}
         }
     }
@@ -786,7 +798,17 @@ impl GpmdsApp {
     }
 
     fn apply_model(&mut self, reselect: bool) {
-        let settings = self.controls.model.settings(self.session.model().settings());
+        let current = *self.session.model().settings();
+        let settings = self.controls.model.settings(&current);
+        let live = !reselect
+            && settings.gp != current.gp
+            && self.session.model().len() >= params_change::LIVE_MIN_POINTS
+            && !self.session.stroke_active();
+        if live {
+            self.start_params_change(settings);
+            return;
+        }
+        self.live_params.cancel();
         let result = self.session.set_settings(settings, reselect);
         match result {
             Ok(()) => {
@@ -797,6 +819,52 @@ impl GpmdsApp {
                 self.last_error = Some(format!("settings not applied: {e}"));
                 self.controls.model = ModelSliders::from_settings(self.session.model().settings());
             }
+        }
+    }
+
+    /// Applies `settings` except the GP hyperparameters now and starts the live change of those: the
+    /// preview is drawn from this frame on, the exact refactor runs in [`Self::step_params_change`].
+    fn start_params_change(&mut self, settings: crate::model::ModelSettings) {
+        let others = crate::model::ModelSettings { gp: self.session.model().settings().gp, ..settings };
+        let started = self
+            .session
+            .set_settings(others, false)
+            .and_then(|()| self.live_params.start(self.session.model(), settings.gp));
+        self.epoch += 1;
+        match started {
+            Ok(()) => self.last_error = None,
+            Err(e) => {
+                self.last_error = Some(format!("settings not applied: {e}"));
+                self.controls.model = ModelSliders::from_settings(self.session.model().settings());
+            }
+        }
+    }
+
+    /// One frame's share of the exact refactor, applied when complete. A stroke or any other change
+    /// of the model meanwhile finishes it at once (blocking, as the slider did before).
+    fn step_params_change(&mut self) {
+        let hurry = self.session.stroke_active();
+        let result = match self.live_params.step(self.session.model().revision(), hurry) {
+            ParamsStep::Pending => return,
+            ParamsStep::Failed(e) => Err(e),
+            ParamsStep::Apply(job) => {
+                let params = job.params();
+                match self.session.finish_gp_params(*job) {
+                    Ok(true) => Ok(()),
+                    // The model changed under the job: apply the parameters directly.
+                    Ok(false) => {
+                        let settings =
+                            crate::model::ModelSettings { gp: params, ..*self.session.model().settings() };
+                        self.session.set_settings(settings, false)
+                    }
+                    Err(e) => Err(e),
+                }
+            }
+        };
+        self.epoch += 1;
+        if let Err(e) = result {
+            self.last_error = Some(format!("settings not applied: {e}"));
+            self.controls.model = ModelSliders::from_settings(self.session.model().settings());
         }
     }
 
@@ -978,17 +1046,18 @@ impl GpmdsApp {
             let style = axes::AxesStyle { grid: palette::GRID, axis: palette::AXIS, text: palette::TEXT };
             axes::paint(&painter, rect, visible, self.view.scale, &to_screen, style);
         }
+        let shown = self.live_params.preview().unwrap_or(self.session.model());
         let key = FieldKey {
             epoch: self.epoch,
-            revision: self.session.model().revision(),
+            revision: shown.revision(),
             spacing_px: display.spacing_px,
-            coarse: self.session.stroke_active(),
+            coarse: self.session.stroke_active() || self.live_params.is_running(),
         };
         if display.original_overlay {
             let base = self.session.model().base();
             self.cache.refresh_base_lines(self.epoch, display.spacing_px, base, visible, self.view.scale);
         }
-        self.cache.get(key, self.session.model(), visible, self.view.scale);
+        self.cache.get(key, shown, visible, self.view.scale);
         let rebuilt = self.cache.rebuilt_last();
         if let Some((accepted, t_first)) = self.accepted_at
             && let Some(b) = self.bench.as_mut()
@@ -1088,6 +1157,7 @@ impl GpmdsApp {
             || display.particles
             || self.bench.as_ref().is_some_and(|b| !b.report().done)
             || self.fit.is_some()
+            || self.live_params.is_running()
         {
             ui.ctx().request_repaint();
         }
@@ -1177,6 +1247,7 @@ impl GpmdsApp {
             trajectories: self.launched,
             particles: self.particles.len(),
             convergence: self.controls.display.convergence.then(|| self.convergence.status()),
+            refactor: self.live_params.status(),
             bench: self.bench.as_ref().map(|b| b.report().clone()),
         };
         if let Some(sink) = &self.sink

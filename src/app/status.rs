@@ -7,6 +7,7 @@ use serde::Serialize;
 
 use super::convergence::ConvergenceStatus;
 use super::frame_parts::PartsSummary;
+use super::params_change::RefactorStatus;
 
 /// Ring buffer of the last `capacity` frame CPU times in milliseconds.
 ///
@@ -116,6 +117,8 @@ pub struct StatusReport {
     pub particles: usize,
     /// The convergence layer (`None` when it is switched off).
     pub convergence: Option<ConvergenceStatus>,
+    /// The live GP hyperparameter change (preview and refactor spread over frames).
+    pub refactor: RefactorStatus,
     /// The scripted benchmark (`?bench=draw`), when running or done.
     pub bench: Option<BenchReport>,
 }
@@ -123,6 +126,8 @@ pub struct StatusReport {
 /// Result of the scripted drawing benchmark.
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct BenchReport {
+    /// Which benchmark: "draw" or "slider".
+    pub kind: &'static str,
     /// Finished.
     pub done: bool,
     /// "fill" (building up M), "warm" (the unmeasured warm-up stroke), "undo", "begin", "draw" (the
@@ -154,6 +159,12 @@ pub struct BenchReport {
     pub timeline: Vec<[f64; 2]>,
     /// Where the measured frames' update time went.
     pub parts: PartsSummary,
+    /// Slider bench: frames after the last slider change until the exact model was in place.
+    pub settle_frames: usize,
+    /// Slider bench: the longest of those frames' CPU time, ms.
+    pub settle_max: Option<f32>,
+    /// Slider bench: wall time from the last slider change to the exact model, ms.
+    pub exact_after_ms: Option<f32>,
 }
 
 #[cfg(test)]

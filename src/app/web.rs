@@ -10,6 +10,7 @@
 use eframe::wasm_bindgen::closure::Closure;
 use eframe::wasm_bindgen::{JsCast as _, JsValue};
 
+use super::bench::BenchKind;
 use super::{GpmdsApp, StatusSink};
 
 /// Id of the `<canvas>` in `web/index.html`.
@@ -91,7 +92,7 @@ async fn start_on_canvas(runner: &eframe::WebRunner, sink: StatusSink) -> Result
                 let (bench, example) = (bench_requested(), example_requested());
                 let app = GpmdsApp::new().with_status_sink(sink);
                 // A scripted page (benchmark, example) starts from its own state, not the saved one.
-                let app = if bench || example.is_some() { app } else { app.restore(cc.storage) };
+                let app = if bench.is_some() || example.is_some() { app } else { app.restore(cc.storage) };
                 let off = query_value("off").unwrap_or_default();
                 Ok(Box::new(app.with_bench(bench).with_example(example).with_layers_off(&off)))
             }),
@@ -100,9 +101,9 @@ async fn start_on_canvas(runner: &eframe::WebRunner, sink: StatusSink) -> Result
         .map_err(|e| describe(&e))
 }
 
-/// Whether the page URL asks for the scripted benchmark (`?bench=draw`).
-fn bench_requested() -> bool {
-    query_value("bench").as_deref() == Some("draw")
+/// The scripted benchmark the page URL asks for (`?bench=draw` or `?bench=slider`), if any.
+fn bench_requested() -> Option<BenchKind> {
+    BenchKind::from_name(&query_value("bench")?)
 }
 
 /// The example the URL asks for (`?example=N`, 0-based), if any.

@@ -13,7 +13,10 @@
 //! held-out DTWD improves (`gpmds < seds`), the others stay within `1.2 seds + 0.5` data units, and no
 //! fewer reproductions reach fairly than with SEDS alone.
 
-use super::{BaseChoice, CheckedEvalParams, EvalParams, ReachStats, dtwd, fit_base, reproduce, train_gpmds};
+use super::{
+    BaseChoice, CheckedEvalParams, EvalParams, Evaluation, ReachStats, assess, dtwd, fit_base, reproduce,
+    train_gpmds,
+};
 use crate::dynamics::Dynamics;
 use crate::error::{Error, Result};
 use crate::recorded::Demonstration2;
@@ -164,6 +167,28 @@ pub fn held_out_run(
     })
 }
 
+/// The systems of one held-out run for a figure: SEDS from all demonstrations but `k`, GP-MDS over
+/// it from demonstration `k`, and both reproducing all `K` demonstrations ([`super::assess`], no
+/// displaced starts). Same cost and errors as [`held_out_run`].
+pub fn held_out_evaluation(
+    demos: &[Demonstration2],
+    attractor: [f64; 2],
+    params: &CheckedEvalParams,
+    seds: &SedsParams,
+    k: usize,
+) -> Result<Evaluation> {
+    let Some(held) = demos.get(k) else {
+        return Err(Error::IndexOutOfBounds { index: k, len: demos.len() });
+    };
+    let params = EvalParams { base: BaseChoice::Seds(seds.clone()), displaced: None, ..params.get().clone() }
+        .check()?;
+    let others: Vec<Demonstration2> =
+        demos.iter().enumerate().filter(|&(j, _)| j != k).map(|(_, d)| d.clone()).collect();
+    let base = fit_base(&others, attractor, &params)?;
+    let trained = train_gpmds(&base, std::slice::from_ref(held), &params)?;
+    assess(base, trained, demos, &params)
+}
+
 /// [`held_out_run`] for every `k` in `which` (all demonstrations if `None`), summarised. Cost: one run
 /// per choice. Errors: those of the runs, no choice.
 pub fn held_out(
@@ -231,6 +256,20 @@ mod tests {
         let s = HeldOutSummary::new(vec![run]).unwrap();
         assert!(s.held_out_improved());
         assert!(s.others_kept(), "others {} vs SEDS {}", s.others_gpmds, s.others_seds);
+    }
+
+    #[test]
+    fn the_figure_evaluation_matches_the_run() {
+        let demos = demos();
+        let (params, seds) = setting();
+        let eval = held_out_evaluation(&demos, [0.0, 0.0], &params, &seds, 3).unwrap();
+        let run = held_out_run(&demos, [0.0, 0.0], &params, &seds, 3).unwrap();
+        assert_eq!(eval.gpmds_reproductions.len(), demos.len());
+        assert_eq!((eval.trained.collected, eval.trained.selected), (run.collected, run.selected));
+        assert!(eval.gpmds_convergence.is_none(), "figures skip the displaced starts");
+        let held = dtwd(&eval.gpmds_reproductions[3], &demos[3]).unwrap();
+        assert!((held - run.held_out_gpmds).abs() < 1e-9, "{held} vs {}", run.held_out_gpmds);
+        assert!(held_out_evaluation(&demos, [0.0, 0.0], &params, &seds, 4).is_err());
     }
 
     #[test]

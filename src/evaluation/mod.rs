@@ -34,7 +34,7 @@ mod table;
 
 pub use crate::convergence::{CellVerdict, VerdictCounts};
 pub use displaced::{Convergence, DisplacedParams, Integrator};
-pub use heldout::{HeldOutRun, HeldOutSummary, held_out};
+pub use heldout::{HeldOutRun, HeldOutSummary, held_out, held_out_evaluation};
 pub use reach::ReachStats;
 pub use table::{
     DisplacedRow, HeldOutRow, MEAN_LABEL, ShapeRow, Targets, convergence_table, csv_header, held_out_table,

@@ -50,9 +50,11 @@
 mod fit;
 mod grid;
 mod likelihood;
+mod refactor;
 
 pub use fit::{FitParams, FitReport, HyperparameterFit};
 pub use grid::{GridFactors, GridMeans};
+pub use refactor::Refactor;
 
 use serde::{Deserialize, Serialize};
 
@@ -422,16 +424,10 @@ impl GaussianProcess {
     /// canonically once: the result equals a fresh GP fed the same samples by
     /// [`GaussianProcess::add_sample`] and then [`GaussianProcess::refresh_weights`], bit for bit. On
     /// error (invalid params, or a failed factorisation) the GP keeps its previous parameters and state.
+    ///
+    /// [`Refactor`] does the same work in bounded steps, with the same result.
     pub fn set_params(&mut self, params: GpParams) -> Result<()> {
-        let params = params.check()?;
-        let mut fresh = GaussianProcess::new(self.input_dim, self.output_dim, params)?;
-        fresh.set_cutoff(self.cutoff)?;
-        fresh.reserve(self.len());
-        for i in 0..self.len() {
-            fresh.push_row(self.input(i), self.target(i))?;
-        }
-        fresh.refresh_weights();
-        *self = fresh;
+        *self = Refactor::new(self, params)?.finish()?;
         Ok(())
     }
 

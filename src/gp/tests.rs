@@ -387,3 +387,61 @@ fn hyperparameter_fit_increases_the_likelihood_within_bounds() {
     let empty = GaussianProcess::new(2, 1, start).unwrap();
     assert!(HyperparameterFit::new(&empty, settings).is_err());
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    /// `Refactor` in arbitrary steps, `set_params`, and a fresh GP fed the same samples by `add_sample`
+    /// then `refresh_weights` (the identity `set_params` documents) agree bit for bit.
+    #[test]
+    fn a_refactor_in_any_steps_equals_a_fresh_gp_bit_for_bit(
+        pts in prop::collection::vec(((-0.6f64..0.6, -0.6f64..0.6), (-2.0f64..2.0, -1.0f64..1.0)), 1..60),
+        budgets in prop::collection::vec(0.0f64..2000.0, 1..20),
+        new_l in 0.05f64..1.0,
+    ) {
+        let mut gp = GaussianProcess::new(2, 2, params()).unwrap();
+        for ((a, b), (c, d)) in &pts {
+            gp.add_sample(&[*a, *b], &[*c, *d]).unwrap();
+        }
+        let new = GpParams { length_scale: new_l, ..params() };
+        let mut job = Refactor::new(&gp, new).unwrap();
+        prop_assert_eq!((job.total(), job.done()), (gp.len(), 0));
+        for &w in &budgets {
+            let before = job.done();
+            let complete = job.step(w).unwrap();
+            prop_assert!(job.done() > before || complete, "every step makes progress");
+            prop_assert_eq!(complete, job.is_complete());
+        }
+        let stepped = job.finish().unwrap();
+        let mut direct = gp.clone();
+        direct.set_params(new).unwrap();
+        let mut fed = GaussianProcess::new(2, 2, new).unwrap();
+        for ((a, b), (c, d)) in &pts {
+            fed.add_sample(&[*a, *b], &[*c, *d]).unwrap();
+        }
+        fed.refresh_weights();
+        for other in [&direct, &fed] {
+            prop_assert_eq!(stepped.inputs(), other.inputs());
+            prop_assert_eq!(stepped.factor(), other.factor());
+            prop_assert_eq!(stepped.weights(), other.weights());
+            prop_assert_eq!(stepped.params(), other.params());
+        }
+    }
+}
+
+#[test]
+fn a_refactor_copies_its_samples_and_rejects_bad_params() {
+    let mut gp = GaussianProcess::new(2, 1, params()).unwrap();
+    gp.add_sample(&[0.0, 0.0], &[1.0]).unwrap();
+    gp.add_sample(&[0.2, 0.0], &[-1.0]).unwrap();
+    let bad = GpParams { length_scale: f64::NAN, ..params() };
+    assert!(Refactor::new(&gp, bad).is_err());
+    let new = GpParams { length_scale: 0.1, ..params() };
+    let job = Refactor::new(&gp, new).unwrap();
+    let expected_work = job.remaining_work();
+    assert!(expected_work > 0.0);
+    gp.add_sample(&[0.5, 0.5], &[2.0]).unwrap();
+    let done = job.finish().unwrap();
+    assert_eq!(done.len(), 2, "samples added after the start are not the job's");
+    assert_eq!(done.params(), new);
+}

@@ -14,8 +14,8 @@ use std::time::Instant;
 
 use gpmds::evaluation::{
     BaseChoice, CheckedEvalParams, DisplacedParams, DisplacedRow, EvalParams, Evaluation, HeldOutRow,
-    Integrator, ShapeRow, assess, convergence_table, csv_header, fit_base, held_out, held_out_table,
-    markdown_table, mean_row, reach_table, targets, train_gpmds,
+    Integrator, ShapeRow, assess, convergence_table, csv_header, fit_base, held_out, held_out_evaluation,
+    held_out_table, markdown_table, mean_row, reach_table, targets, train_gpmds,
 };
 use gpmds::lasa::{LasaShape, parse_lasa};
 use gpmds::seds::SedsParams;
@@ -105,7 +105,7 @@ fn run(a: &args::Args) -> Result<(), String> {
         return Err(format!("LASA folder {} not found (pass --lasa DIR)", a.lasa.display()));
     }
     std::fs::create_dir_all(&a.out).map_err(|e| format!("cannot create {}: {e}", a.out.display()))?;
-    if a.plots && a.protocol.main() {
+    if a.plots {
         plot::register_font()?;
     }
     let params = settings(a)?;
@@ -133,6 +133,9 @@ fn run(a: &args::Args) -> Result<(), String> {
             let summary =
                 held_out(&shape.demos, [0.0, 0.0], &params, &SedsParams::default(), a.held_out.as_deref())
                     .map_err(|e| format!("{name}: {e}"))?;
+            if a.plots {
+                held_out_figures(a, name, &shape, &params)?;
+            }
             let row = HeldOutRow { name: name.clone(), summary };
             say(&bar, held_out_line(&row));
             results.held_out.push(row);
@@ -149,6 +152,25 @@ fn run(a: &args::Args) -> Result<(), String> {
         results.held_out_seconds,
         a.out.join("summary.md").display()
     );
+    Ok(())
+}
+
+/// One figure per held-out choice (`{name}_heldout{k}.png`, k from 1): SEDS from the others, GP-MDS
+/// from demonstration k, every demonstration reproduced. Only the first held-out choice unless
+/// `--heldout-demo` names some.
+fn held_out_figures(
+    a: &args::Args,
+    name: &str,
+    shape: &LasaShape,
+    params: &CheckedEvalParams,
+) -> Result<(), String> {
+    let first = [0];
+    for &k in a.held_out.as_deref().unwrap_or(&first) {
+        let eval = held_out_evaluation(&shape.demos, [0.0, 0.0], params, &SedsParams::default(), k)
+            .map_err(|e| format!("{name}: {e}"))?;
+        let title = format!("{name}: SEDS from the others + GP-MDS from demonstration {}", k + 1);
+        plot::draw(&a.out.join(format!("{name}_heldout{}.png", k + 1)), &title, &shape.demos, &eval)?;
+    }
     Ok(())
 }
 

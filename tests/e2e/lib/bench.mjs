@@ -1,12 +1,13 @@
-// Runs the app's scripted drawing benchmark (`?bench=draw`) in a page and returns the final status.
+// Runs one of the app's scripted benchmarks (`?bench=draw`, `?bench=slider`) in a page and returns the
+// final status.
 // Shared by the e2e test and scripts/bench-web.mjs.
 
 /**
- * Opens `${url}?bench=draw${query}` in `page` (query: '' or '&key=value...'), waits until the report
- * says done and returns the parsed `window.gpmdsStatus()`.
+ * Opens `${url}?bench=${kind}${query}` in `page` (query: '' or '&key=value...'), waits until the
+ * report says done and returns the parsed `window.gpmdsStatus()`.
  */
-export async function runBench(page, url, { query = '', timeout = 300_000 } = {}) {
-  await page.goto(`${url}?bench=draw${query}`, { waitUntil: 'load' });
+export async function runBench(page, url, { kind = 'draw', query = '', timeout = 300_000 } = {}) {
+  await page.goto(`${url}?bench=${kind}${query}`, { waitUntil: 'load' });
   await page.waitForFunction(
     () => {
       if (typeof window.gpmdsStatus !== 'function') return false;
