@@ -16,6 +16,9 @@ use crate::io::{check_header, parse_json};
 use crate::model::{GpMds, GpParamsJob, ModelSettings};
 use crate::selection::Decision;
 
+mod replay;
+pub use replay::{Replay, UndoStart};
+
 /// Format tag of session files.
 pub const SESSION_FORMAT: &str = "gpmds-session";
 /// Session-file version this build writes and reads.
@@ -308,19 +311,6 @@ impl Session {
         Ok(true)
     }
 
-    /// Rebuilds the model over `base` from the history (targets depend on the base). O(sum of adds).
-    /// On error the session is unchanged.
-    fn replay_all(&mut self, base: BaseDynamics) -> Result<()> {
-        let mut fresh = Session::new(base, *self.model.settings(), *self.demo.params())?;
-        for (op, _) in &self.history {
-            let applied = fresh.replay_one(op)?;
-            fresh.history.push((op.clone(), applied));
-        }
-        fresh.redo = std::mem::take(&mut self.redo);
-        *self = fresh;
-        Ok(())
-    }
-
     /// Switches the original dynamics and re-derives every target by replaying the history.
     pub fn set_base(&mut self, base: BaseDynamics) -> Result<()> {
         self.end_stroke();
@@ -332,11 +322,8 @@ impl Session {
     pub fn set_settings(&mut self, settings: ModelSettings, reselect: bool) -> Result<()> {
         self.end_stroke();
         if reselect {
-            let mut fresh = self.clone();
-            fresh.model = GpMds::new(self.model.base().clone(), settings)?;
-            fresh.replay_all(self.model.base().clone())?;
-            *self = fresh;
-            Ok(())
+            let replay = self.begin_rejudge(settings)?;
+            self.finish_replay(replay).map(|_| ())
         } else {
             self.model.set_settings(settings)
         }

@@ -510,3 +510,68 @@ fn the_length_scale_slider_previews_at_once_and_lands_on_the_exact_model() {
     assert_eq!(app.model().gp().weights(), exact.model().gp().weights());
     assert!(app.status().refactor.last_ms.is_some() && app.status().last_error.is_none());
 }
+
+/// Frames until the app's history replay is done (at most `limit`).
+fn until_replayed(h: &mut Harness<'_, GpmdsApp>, limit: usize) -> usize {
+    let mut frames = 0;
+    while h.state().status().replay.is_some() {
+        h.step();
+        frames += 1;
+        assert!(frames < limit, "the replay never completed");
+    }
+    frames
+}
+
+#[test]
+fn a_new_base_and_rejudging_replay_over_frames_and_land_on_the_blocking_result() {
+    let mut h = harness();
+    let session = large_session(&h, 400);
+    h.state_mut().replace_session(session.clone());
+    h.run_steps(2);
+    let before = h.state().session().to_json();
+    h.state_mut().controls_mut().base.rate = 1.7;
+    h.state_mut().apply_base_sliders();
+    h.step();
+    let (done, total) = h.state().status().replay.expect("a replay runs");
+    assert!(done < total && total > 400, "{done} of {total}");
+    assert_eq!(h.state().session().to_json(), before, "the old model stays until the replay lands");
+    until_replayed(&mut h, 5000);
+    let mut blocking = session.clone();
+    let base = h.state_mut().controls_mut().base.build().unwrap();
+    blocking.set_base(base).unwrap();
+    assert_eq!(h.state().session().to_json(), blocking.to_json());
+    assert_eq!(h.state().model().gp().weights(), blocking.model().gp().weights());
+
+    // Re-judge under a stricter speed threshold.
+    h.state_mut().controls_mut().model.j1 = 0.1;
+    h.state_mut().rejudge();
+    h.step();
+    assert!(h.state().status().replay.is_some());
+    until_replayed(&mut h, 5000);
+    let settings = *h.state().model().settings();
+    assert_eq!(settings.selection.j1_max, Some(0.1));
+    blocking.set_settings(settings, true).unwrap();
+    assert_eq!(h.state().session().to_json(), blocking.to_json());
+    assert!(h.state().status().last_error.is_none(), "{:?}", h.state().status().last_error);
+}
+
+#[test]
+fn cancelling_a_replay_keeps_the_model_and_the_sliders() {
+    let mut h = harness();
+    let session = large_session(&h, 400);
+    h.state_mut().replace_session(session);
+    h.run_steps(2);
+    let before = h.state().session().to_json();
+    let old_rate = h.state_mut().controls_mut().base.rate;
+    h.state_mut().controls_mut().base.rate = 2.5;
+    h.state_mut().apply_base_sliders();
+    h.step();
+    assert!(h.state().status().replay.is_some());
+    h.step();
+    assert!(h.state().status().replay.is_some(), "still replaying in the next frame");
+    h.get_by_label("Cancel").click();
+    h.run_steps(2);
+    assert!(h.state().status().replay.is_none());
+    assert_eq!(h.state().session().to_json(), before);
+    assert_eq!(h.state_mut().controls_mut().base.rate, old_rate, "the slider goes back");
+}

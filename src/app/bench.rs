@@ -43,6 +43,8 @@ pub enum BenchKind {
     Draw,
     /// A length-scale slider drag at M = 1000 (`slider`).
     Slider,
+    /// "Re-judge all samples" at M = 1000 (`rejudge`): a replay of the whole history.
+    Rejudge,
 }
 
 impl BenchKind {
@@ -51,6 +53,7 @@ impl BenchKind {
         match name {
             "draw" => Some(Self::Draw),
             "slider" => Some(Self::Slider),
+            "rejudge" => Some(Self::Rejudge),
             _ => None,
         }
     }
@@ -60,6 +63,7 @@ impl BenchKind {
         match self {
             Self::Draw => "draw",
             Self::Slider => "slider",
+            Self::Rejudge => "rejudge",
         }
     }
 }
@@ -79,6 +83,8 @@ pub enum BenchStep {
     Undo,
     /// Set the length-scale slider to this value and apply it as the panel does.
     SetLengthScale(f64),
+    /// Press "Re-judge all samples".
+    Rejudge,
     /// Nothing.
     Idle,
 }
@@ -87,9 +93,13 @@ pub enum BenchStep {
 #[derive(Debug, Clone)]
 pub struct Bench {
     kind: BenchKind,
-    /// The model's length scale and whether a hyperparameter change is running, this frame.
+    /// The model's length scale, whether a change (refactor or replay) is still running, and the
+    /// app's clock, this frame.
     length_scale: f64,
-    refactor_running: bool,
+    busy: bool,
+    now_ms: f64,
+    /// When the last change was asked for (slider or rejudge bench).
+    changed_ms: f64,
     /// The length scale when the slide began.
     slide_from: f64,
     fill_strokes: usize,
@@ -115,7 +125,9 @@ impl Default for Bench {
         Self {
             kind: BenchKind::Draw,
             length_scale: 0.0,
-            refactor_running: false,
+            busy: false,
+            now_ms: 0.0,
+            changed_ms: 0.0,
             slide_from: 0.0,
             fill_strokes: 0,
             draw_frame: 0,
@@ -144,11 +156,13 @@ impl Bench {
         b
     }
 
-    /// What the slider bench needs to know of the app each frame, before [`Bench::tick`]: the
-    /// model's length scale and whether a hyperparameter change is still running.
-    pub fn observe(&mut self, length_scale: f64, refactor_running: bool) {
+    /// What the slider and rejudge benches need to know of the app each frame, before
+    /// [`Bench::tick`]: the model's length scale, whether a hyperparameter change or a replay is
+    /// still running, and the app's clock (ms).
+    pub fn observe(&mut self, length_scale: f64, busy: bool, now_ms: f64) {
         self.length_scale = length_scale;
-        self.refactor_running = refactor_running;
+        self.busy = busy;
+        self.now_ms = now_ms;
     }
 
     fn uniform(&mut self) -> f64 {
@@ -184,11 +198,20 @@ impl Bench {
             "fill" => {
                 if selected >= TARGET_SELECTED || self.fill_strokes >= MAX_FILL_STROKES {
                     self.report.selected = selected;
-                    if self.kind == BenchKind::Slider {
-                        self.report.phase = "slide";
-                        self.slide_from = self.length_scale;
-                        self.draw_frame = 0;
-                        return BenchStep::Idle;
+                    match self.kind {
+                        BenchKind::Slider => {
+                            self.report.phase = "slide";
+                            self.slide_from = self.length_scale;
+                            self.draw_frame = 0;
+                            return BenchStep::Idle;
+                        }
+                        BenchKind::Rejudge => {
+                            self.report.phase = "settle";
+                            self.draw_frame = 0;
+                            self.changed_ms = self.now_ms;
+                            return BenchStep::Rejudge;
+                        }
+                        BenchKind::Draw => {}
                     }
                     self.report.phase = "warm";
                     return BenchStep::Begin;
@@ -235,6 +258,7 @@ impl Bench {
                     return BenchStep::Idle;
                 }
                 self.measuring = true;
+                self.changed_ms = self.now_ms;
                 BenchStep::SetLengthScale(
                     self.slide_from * (1.0 + self.draw_frame as f64 / SLIDE_FRAMES as f64),
                 )
@@ -244,19 +268,13 @@ impl Bench {
                     self.warm_cpu.push(ms);
                 }
                 self.draw_frame += 1;
-                if !self.refactor_running || self.draw_frame > MAX_SETTLE_FRAMES {
+                if self.draw_frame > 1 && !self.busy || self.draw_frame > MAX_SETTLE_FRAMES {
+                    self.report.exact_after_ms = Some((self.now_ms - self.changed_ms) as f32);
                     self.finish();
                 }
                 BenchStep::Idle
             }
             _ => BenchStep::Idle,
-        }
-    }
-
-    /// Records the wall time from the last slider change to the exact model (slider bench).
-    pub fn record_exact_after(&mut self, ms: Option<f32>) {
-        if self.report.phase == "done" && self.kind == BenchKind::Slider {
-            self.report.exact_after_ms = ms;
         }
     }
 
@@ -298,6 +316,9 @@ impl Bench {
     }
 
     fn finish(&mut self) {
+        if self.kind == BenchKind::Rejudge {
+            self.cpu = std::mem::take(&mut self.warm_cpu);
+        }
         let frames: Vec<_> = self.parts.iter().copied().zip(self.cpu.iter().copied()).collect();
         self.report.parts = PartsSummary::of(&frames);
         let r = &mut self.report;
@@ -310,6 +331,21 @@ impl Bench {
         r.max = percentile(&self.cpu, 1.0);
         r.reflect_ms_p95 = self.reflect.percentile(0.95);
         r.reflect_frames = 0;
+        if self.kind == BenchKind::Rejudge {
+            r.settle_frames = r.frames;
+            r.settle_max = r.max;
+            log::info!(
+                "gpmds bench=rejudge: replay of M ~ {} in {} frames, {:?} ms: frame CPU p50 {:?} ms, \
+                 p95 {:?} ms, max {:?} ms",
+                r.selected,
+                r.frames,
+                r.exact_after_ms,
+                r.p50,
+                r.p95,
+                r.max
+            );
+            return;
+        }
         if self.kind == BenchKind::Slider {
             r.settle_frames = self.warm_cpu.len();
             r.settle_max = percentile(&self.warm_cpu, 1.0);
@@ -356,13 +392,13 @@ mod tests {
     #[test]
     fn the_slider_bench_fills_drags_the_length_scale_then_waits_for_the_exact_model() {
         let mut b = Bench::new(BenchKind::Slider);
-        b.observe(0.15, false);
+        b.observe(0.15, false, 0.0);
         assert!(matches!(b.tick(None, 0), BenchStep::Fill(_)));
         assert_eq!(b.tick(None, TARGET_SELECTED), BenchStep::Idle);
         assert_eq!(b.report().phase, "slide");
         let mut values = Vec::new();
         loop {
-            b.observe(0.15, true);
+            b.observe(0.15, true, 1000.0 + 16.0 * values.len() as f64);
             match b.tick(Some(values.len() as f32), TARGET_SELECTED) {
                 BenchStep::SetLengthScale(l) => values.push(l),
                 BenchStep::Idle => break,
@@ -373,21 +409,37 @@ mod tests {
         assert!(values.windows(2).all(|w| w[1] > w[0]), "one drag to the right");
         assert!((values[SLIDE_FRAMES - 1] - 0.3).abs() < 1e-12 && values[0] > 0.15);
         assert_eq!(b.report().phase, "settle");
-        for _ in 0..5 {
-            b.observe(0.15, true);
+        let last_change = 1000.0 + 16.0 * (SLIDE_FRAMES - 1) as f64;
+        for k in 0..5 {
+            b.observe(0.15, true, 3000.0 + f64::from(k));
             assert_eq!(b.tick(Some(3.0), TARGET_SELECTED), BenchStep::Idle);
             assert!(!b.report().done);
         }
-        b.observe(0.15, false);
+        b.observe(0.3, false, last_change + 250.0);
         b.tick(Some(2.0), TARGET_SELECTED);
-        b.record_exact_after(Some(120.0));
         let r = b.report();
         assert!(r.done && r.kind == "slider");
         assert_eq!((r.frames, r.settle_frames), (SLIDE_FRAMES, 6));
         assert_eq!((r.p95, r.max), (Some(86.0), Some(90.0)), "slider frames 1..=90 ms, nearest rank");
-        assert_eq!((r.settle_max, r.exact_after_ms, r.selected), (Some(3.0), Some(120.0), TARGET_SELECTED));
+        assert_eq!((r.settle_max, r.exact_after_ms, r.selected), (Some(3.0), Some(250.0), TARGET_SELECTED));
         assert_eq!(BenchKind::from_name("slider"), Some(BenchKind::Slider));
         assert_eq!(BenchKind::from_name("nope"), None);
+    }
+
+    #[test]
+    fn the_rejudge_bench_presses_rejudge_once_and_times_the_replay() {
+        let mut b = Bench::new(BenchKind::Rejudge);
+        b.observe(0.15, false, 100.0);
+        assert_eq!(b.tick(None, TARGET_SELECTED), BenchStep::Rejudge);
+        for k in 0..4 {
+            b.observe(0.15, true, 120.0 + f64::from(k));
+            assert_eq!(b.tick(Some(10.0 + k as f32), TARGET_SELECTED), BenchStep::Idle);
+        }
+        b.observe(0.15, false, 600.0);
+        b.tick(Some(1.0), TARGET_SELECTED);
+        let r = b.report();
+        assert!(r.done && r.kind == "rejudge");
+        assert_eq!((r.frames, r.max, r.exact_after_ms), (5, Some(13.0), Some(500.0)));
     }
 
     #[test]

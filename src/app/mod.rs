@@ -23,6 +23,7 @@ mod live_means;
 mod params_change;
 mod particles;
 pub mod render;
+mod replay_job;
 pub mod status;
 mod training;
 mod trajectories;
@@ -41,7 +42,7 @@ use crate::dynamics::{BaseDynamics, Dynamics as _, LinearDynamics};
 use crate::gp::{FitParams, HyperparameterFit};
 use crate::model::GpMds;
 use crate::seds::SedsParams;
-use crate::session::{Operation, Session};
+use crate::session::{Operation, Session, UndoStart};
 use egui::emath::RectTransform;
 use egui::{Align2, Color32, FontId, Key, Modifiers, Pos2, Shape, Stroke, Ui};
 
@@ -54,6 +55,7 @@ use heatmap::HeatTexture;
 use params_change::{LiveParams, Step as ParamsStep};
 use particles::{MAX_PARTICLES, Particles};
 use render::{FieldKey, LineStyle, RenderCache};
+use replay_job::{After, Outcome, RunningReplay};
 use status::{FrameTimes, StatusReport};
 use trajectories::{MAX_TRAJECTORIES, Trajectory};
 
@@ -133,6 +135,8 @@ pub struct GpmdsApp {
     fit_progress: Option<FitProgress>,
     /// GP hyperparameter changes: preview shown at once, exact refactor spread over frames.
     live_params: LiveParams,
+    /// A replay of the history (new base, re-judge, undo past a deletion) spread over frames.
+    replay: Option<RunningReplay>,
     bench: Option<Bench>,
     exit_after: Option<ExitAfter>,
     pending_example: Option<usize>,
@@ -200,6 +204,7 @@ impl GpmdsApp {
             fit: None,
             fit_progress: None,
             live_params: LiveParams::default(),
+            replay: None,
             bench: None,
             exit_after: None,
             pending_example: None,
@@ -560,6 +565,14 @@ impl GpmdsApp {
                 self.data.seds_status = Some(format!("SEDS: iteration {iteration}, loss {loss:.4}"));
                 ctx.request_repaint();
             }
+            JobState::Done(base) if self.replays_live() => {
+                self.seds = None;
+                self.settle_replay();
+                match self.session.begin_set_base(base) {
+                    Ok(replay) => self.replay = Some(RunningReplay::new(replay, After::Seds)),
+                    Err(e) => self.report_error(format!("SEDS result not applied: {e}")),
+                }
+            }
             JobState::Done(base) => {
                 self.seds = None;
                 match self.session.set_base(base) {
@@ -625,6 +638,7 @@ impl GpmdsApp {
         self.data_frame(&ui.ctx().clone(), data_action, session_action);
         self.step_fit();
         self.step_params_change();
+        self.step_replay();
         self.keyboard(ui);
         // No fill: the canvas background is the clear colour (see `clear_color`), which saves the
         // renderer one blended quad over the whole canvas every frame.
@@ -673,9 +687,9 @@ impl GpmdsApp {
 
     fn run_bench(&mut self, cpu_ms: Option<f32>) {
         let Some(bench) = self.bench.as_mut() else { return };
-        bench.observe(self.session.model().settings().gp.length_scale, self.live_params.is_running());
+        let busy = self.live_params.is_running() || self.replay.is_some();
+        bench.observe(self.session.model().settings().gp.length_scale, busy, clock::now_ms());
         let step = bench.tick(cpu_ms, self.session.model().len());
-        bench.record_exact_after(self.live_params.status().last_ms);
         match step {
             BenchStep::Fill(strokes) => {
                 for pairs in strokes {
@@ -698,6 +712,7 @@ impl GpmdsApp {
             }
             BenchStep::End => self.end_stroke(),
             BenchStep::Undo => self.undo(),
+            BenchStep::Rejudge => self.apply_model(true),
             BenchStep::SetLengthScale(l) => {
                 self.controls.model.length_scale = l;
                 self.apply_model(false);
@@ -713,6 +728,7 @@ impl GpmdsApp {
     }
 
     fn begin_stroke(&mut self) {
+        self.settle_replay();
         self.current = Some(CapturedStroke::default());
         if let Err(e) = self.session.begin_stroke() {
             self.last_error = Some(e.to_string());
@@ -754,7 +770,19 @@ impl GpmdsApp {
     }
 
     fn apply(&mut self, changes: Changes) {
-        if changes.base && self.controls.base != self.applied_base {
+        if changes.base && self.controls.base != self.applied_base && self.replays_live() {
+            self.settle_replay();
+            match self.controls.base.build().and_then(|b| self.session.begin_set_base(b)) {
+                Ok(replay) => {
+                    self.replay = Some(RunningReplay::new(replay, After::Base(self.controls.base)));
+                    self.last_error = None;
+                }
+                Err(e) => {
+                    self.last_error = Some(format!("original dynamics not changed: {e}"));
+                    self.controls.base = self.applied_base;
+                }
+            }
+        } else if changes.base && self.controls.base != self.applied_base {
             match self.controls.base.build().and_then(|b| self.session.set_base(b)) {
                 Ok(()) => {
                     self.applied_base = self.controls.base;
@@ -797,6 +825,16 @@ impl GpmdsApp {
         self.apply_model(false);
     }
 
+    /// Applies the original-dynamics sliders now (as the panel does when they change).
+    pub fn apply_base_sliders(&mut self) {
+        self.apply(Changes { base: true, ..Changes::default() });
+    }
+
+    /// Judges every sample again under the current sliders ("Re-judge all samples").
+    pub fn rejudge(&mut self) {
+        self.apply(Changes { reselect: true, ..Changes::default() });
+    }
+
     fn apply_model(&mut self, reselect: bool) {
         let current = *self.session.model().settings();
         let settings = self.controls.model.settings(&current);
@@ -809,6 +847,20 @@ impl GpmdsApp {
             return;
         }
         self.live_params.cancel();
+        if reselect && self.replays_live() {
+            self.settle_replay();
+            match self.session.begin_rejudge(settings) {
+                Ok(replay) => {
+                    self.replay = Some(RunningReplay::new(replay, After::Rejudge));
+                    self.last_error = None;
+                }
+                Err(e) => {
+                    self.last_error = Some(format!("settings not applied: {e}"));
+                    self.controls.model = ModelSliders::from_settings(self.session.model().settings());
+                }
+            }
+            return;
+        }
         let result = self.session.set_settings(settings, reselect);
         match result {
             Ok(()) => {
@@ -873,26 +925,100 @@ impl GpmdsApp {
         if self.current.is_some() {
             self.end_stroke();
         }
-        match self.session.undo() {
-            Ok(true) => {
-                if let Some(op) = self.ops.pop() {
-                    if op == AppOp::Stroke
-                        && let Some(s) = self.strokes.pop()
-                    {
-                        self.redo_strokes.push(s);
-                    }
-                    self.redo_ops.push(op);
-                }
-                self.picked = None;
-                self.epoch += 1;
+        self.settle_replay();
+        if self.replays_live() {
+            match self.session.begin_undo() {
+                Ok(UndoStart::Done) => self.undone(),
+                Ok(UndoStart::Replay(replay)) => self.replay = Some(RunningReplay::new(*replay, After::Undo)),
+                Ok(UndoStart::Nothing) => {}
+                Err(e) => self.last_error = Some(e.to_string()),
             }
+            return;
+        }
+        match self.session.undo() {
+            Ok(true) => self.undone(),
             Ok(false) => {}
             Err(e) => self.last_error = Some(e.to_string()),
         }
     }
 
+    /// The app's side of an undo the session did: its mirror of the history steps back.
+    fn undone(&mut self) {
+        if let Some(op) = self.ops.pop() {
+            if op == AppOp::Stroke
+                && let Some(s) = self.strokes.pop()
+            {
+                self.redo_strokes.push(s);
+            }
+            self.redo_ops.push(op);
+        }
+        self.picked = None;
+        self.epoch += 1;
+    }
+
+    /// True when replays of the history are large enough to spread over frames.
+    fn replays_live(&self) -> bool {
+        self.session.model().len() >= replay_job::LIVE_MIN_POINTS
+    }
+
+    /// Finishes a running replay now (blocking): anything that edits the session first waits for it.
+    fn settle_replay(&mut self) {
+        if let Some(running) = self.replay.take() {
+            let (_, outcome) = running.step(&mut self.session, true);
+            self.replay_outcome(outcome);
+        }
+    }
+
+    /// One frame's share of a running replay, and its Cancel button.
+    fn step_replay(&mut self) {
+        let Some(running) = self.replay.take() else { return };
+        let (left, outcome) = running.step(&mut self.session, false);
+        self.replay = left;
+        self.replay_outcome(outcome);
+    }
+
+    fn cancel_replay(&mut self) {
+        if let Some(running) = self.replay.take() {
+            self.replay_outcome(Outcome::Cancelled(running.after()));
+        }
+    }
+
+    fn replay_outcome(&mut self, outcome: Outcome) {
+        match outcome {
+            Outcome::Running => {}
+            Outcome::Finished(Ok(true), after) => {
+                match after {
+                    After::Base(base) => self.applied_base = base,
+                    After::Seds => {
+                        self.data.seds_status = Some(
+                            "SEDS learned: the flow follows the demonstrations; draw corrections".to_owned(),
+                        );
+                    }
+                    After::Rejudge => {}
+                    After::Undo => self.undone(),
+                }
+                self.epoch += 1;
+                self.last_error = None;
+            }
+            Outcome::Finished(Ok(false), _) => {
+                self.last_error = Some("the history changed during the replay; nothing was replayed".into());
+                self.controls.base = self.applied_base;
+            }
+            Outcome::Finished(Err(e), _) => {
+                self.last_error = Some(format!("replay failed, nothing changed: {e}"));
+                self.controls.base = self.applied_base;
+            }
+            Outcome::Cancelled(after) => match after {
+                After::Base(_) => self.controls.base = self.applied_base,
+                After::Seds => self.data.seds_status = Some("SEDS result discarded".to_owned()),
+                After::Rejudge | After::Undo => {}
+            },
+        }
+    }
+
     /// Redoes the last undone operation.
     pub fn redo(&mut self) {
+        self.settle_replay();
         match self.session.redo() {
             Ok(true) => {
                 if let Some(op) = self.redo_ops.pop() {
@@ -911,6 +1037,7 @@ impl GpmdsApp {
     }
 
     fn clear(&mut self) {
+        self.settle_replay();
         let mark = AppOp::Clear { strokes: self.strokes.len(), points: self.session.points().len() };
         match self.session.clear() {
             Ok(()) => {
@@ -935,6 +1062,7 @@ impl GpmdsApp {
     }
 
     fn delete_picked(&mut self) {
+        self.settle_replay();
         let Some(gp) = self.picked.and_then(|i| self.session.points().get(i)).and_then(|p| p.gp_index) else {
             return;
         };
@@ -1158,8 +1286,12 @@ impl GpmdsApp {
             || self.bench.as_ref().is_some_and(|b| !b.report().done)
             || self.fit.is_some()
             || self.live_params.is_running()
+            || self.replay.is_some()
         {
             ui.ctx().request_repaint();
+        }
+        if self.replay.as_ref().is_some_and(|r| r.overlay(ui, rect)) {
+            self.cancel_replay();
         }
         self.status.streamlines = streamlines;
         if rebuilt {
@@ -1248,6 +1380,7 @@ impl GpmdsApp {
             particles: self.particles.len(),
             convergence: self.controls.display.convergence.then(|| self.convergence.status()),
             refactor: self.live_params.status(),
+            replay: self.replay.as_ref().map(RunningReplay::progress),
             bench: self.bench.as_ref().map(|b| b.report().clone()),
         };
         if let Some(sink) = &self.sink

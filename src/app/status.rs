@@ -119,6 +119,8 @@ pub struct StatusReport {
     pub convergence: Option<ConvergenceStatus>,
     /// The live GP hyperparameter change (preview and refactor spread over frames).
     pub refactor: RefactorStatus,
+    /// A history replay spread over frames: work units done and in all, while it runs.
+    pub replay: Option<(usize, usize)>,
     /// The scripted benchmark (`?bench=draw`), when running or done.
     pub bench: Option<BenchReport>,
 }

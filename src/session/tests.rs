@@ -135,3 +135,95 @@ fn changing_the_base_rederives_targets() {
     assert!(s.undo().unwrap());
     assert_eq!(s.model().len(), 0);
 }
+
+/// Everything a replay must reproduce: the saved form, the points' decisions and GP rows, the GP's
+/// weights bit for bit, and the flow.
+fn fingerprint(s: &Session) -> (String, Vec<PointRecord>, Vec<f64>, Vec<Vec<f64>>) {
+    (s.to_json(), s.points().to_vec(), s.model().gp().weights().to_vec(), probe(s))
+}
+
+/// A session with three strokes, a deletion, one more stroke and an undone stroke (so redo is kept).
+fn busy_session() -> Session {
+    let mut s = session();
+    draw(&mut s, [-0.6, 0.4], 0.0, 0.0);
+    draw(&mut s, [0.5, -0.5], 2.0, 2.0);
+    s.delete_point(1).unwrap();
+    draw(&mut s, [0.3, 0.6], -1.0, 4.0);
+    draw(&mut s, [-0.5, -0.6], 0.8, 6.0);
+    s.undo().unwrap();
+    s
+}
+
+/// Steps `replay` in chunks of `units`, checking progress, and returns how many steps it took.
+fn step_through(replay: &mut Replay, units: usize) -> usize {
+    let mut steps = 0;
+    let mut last = replay.progress().0;
+    while !replay.step(units).unwrap() {
+        let (done, total) = replay.progress();
+        assert!(done > last && done <= total, "{done} of {total} after {last}");
+        last = done;
+        steps += 1;
+    }
+    assert_eq!(replay.progress().0, replay.progress().1);
+    steps
+}
+
+#[test]
+fn a_stepped_base_change_equals_the_blocking_one_bit_for_bit() {
+    let new_base = BaseDynamics::Preset(PresetDynamics::new(Preset::Spiral, [0.0, 0.0]).unwrap());
+    let mut blocking = busy_session();
+    blocking.set_base(new_base.clone()).unwrap();
+    for units in [1, 7, 1000] {
+        let mut stepped = busy_session();
+        let before = fingerprint(&stepped);
+        let mut replay = stepped.begin_set_base(new_base.clone()).unwrap();
+        let steps = step_through(&mut replay, units);
+        assert!(units > 100 || steps > 5, "{units} units per step took {steps} steps");
+        assert_eq!(fingerprint(&stepped), before, "nothing changes until the replay is installed");
+        assert!(stepped.finish_replay(replay).unwrap());
+        assert_eq!(fingerprint(&stepped), fingerprint(&blocking), "{units} units per step");
+        assert!(stepped.redo().unwrap(), "the redo stack survives the replay");
+    }
+}
+
+#[test]
+fn stepped_rejudge_and_undo_equal_the_blocking_ones() {
+    let selection = crate::selection::SelectionParams { j1_max: Some(0.1), ..Default::default() };
+    let settings = ModelSettings { selection, ..ModelSettings::default() };
+    let mut blocking = busy_session();
+    blocking.set_settings(settings, true).unwrap();
+    let mut stepped = busy_session();
+    let mut replay = stepped.begin_rejudge(settings).unwrap();
+    step_through(&mut replay, 3);
+    assert!(stepped.finish_replay(replay).unwrap());
+    assert_eq!(fingerprint(&stepped), fingerprint(&blocking));
+
+    // The last operation of a busy session is a stroke after a deletion: its undo truncates.
+    let mut s = busy_session();
+    let depth = s.history_depth();
+    assert!(matches!(s.begin_undo().unwrap(), UndoStart::Done));
+    assert_eq!(s.history_depth(), (depth.0 - 1, depth.1 + 1));
+    // Now the last operation is the deletion: its undo replays, stepped or blocking alike.
+    let mut blocking = s.clone();
+    assert!(blocking.undo().unwrap());
+    let UndoStart::Replay(mut replay) = s.begin_undo().unwrap() else { panic!("a deletion replays") };
+    step_through(&mut replay, 5);
+    assert!(s.finish_replay(*replay).unwrap());
+    assert_eq!(fingerprint(&s), fingerprint(&blocking));
+    assert_eq!(s.history_depth(), blocking.history_depth());
+    let mut empty = session();
+    assert!(matches!(empty.begin_undo().unwrap(), UndoStart::Nothing));
+}
+
+#[test]
+fn a_replay_of_a_session_that_changed_since_is_refused() {
+    let mut s = busy_session();
+    let replay = s.begin_rejudge(ModelSettings::default()).unwrap();
+    draw(&mut s, [0.1, -0.7], 0.3, 9.0);
+    let before = fingerprint(&s);
+    assert!(!s.finish_replay(replay).unwrap());
+    assert_eq!(fingerprint(&s), before);
+    let bad = ModelSettings { rest_ratio: f64::NAN, ..ModelSettings::default() };
+    assert!(s.begin_rejudge(bad).is_err());
+    assert_eq!(fingerprint(&s), before);
+}

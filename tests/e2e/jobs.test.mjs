@@ -1,0 +1,78 @@
+// Browser end-to-end test of the long interactions at M ~ 1000 (issue 13): the scripted slider and
+// rejudge benchmarks run to completion in the release build, the exact model lands, the canvas is
+// not blank, and nothing is logged as an error. Frame times are printed, not asserted (BENCHMARKS.md).
+// Run: node --test tests/e2e/
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import fs from 'node:fs/promises';
+import os from 'node:os';
+import path from 'node:path';
+import { fileURLToPath } from 'node:url';
+import { decodePng } from './lib/png.mjs';
+import { runBench } from './lib/bench.mjs';
+import { launchHeadless } from './lib/browser.mjs';
+import { serveDir } from './lib/server.mjs';
+
+const ROOT = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
+const DIST = path.join(ROOT, 'dist');
+const ARTIFACTS = path.join(ROOT, 'test-artifacts');
+
+let server, context, profile;
+
+before(async () => {
+  await fs.access(path.join(DIST, 'index.html')).catch(() => {
+    throw new Error('dist/index.html missing: run `trunk build --release` first');
+  });
+  await fs.mkdir(ARTIFACTS, { recursive: true });
+  server = await serveDir(DIST);
+  profile = await fs.mkdtemp(path.join(os.tmpdir(), 'gpmds-jobs-'));
+  context = await launchHeadless(profile);
+});
+
+after(async () => {
+  await context?.close();
+  await server?.close();
+  if (profile) await fs.rm(profile, { recursive: true, force: true });
+});
+
+/** Distinct colours in a coarse sample of the screenshot (a blank canvas has one or two). */
+function colours(png) {
+  const seen = new Set();
+  for (let y = 0; y < png.height; y += 7) {
+    for (let x = 0; x < png.width; x += 7) {
+      const i = (y * png.width + x) * 4;
+      seen.add((png.rgba[i] >> 4) * 256 + (png.rgba[i + 1] >> 4) * 16 + (png.rgba[i + 2] >> 4));
+    }
+  }
+  return seen.size;
+}
+
+for (const kind of ['slider', 'rejudge']) {
+  test(`?bench=${kind} at M ~ 1000 completes with the exact model in place and no errors`, async () => {
+    const page = await context.newPage();
+    const errors = [];
+    page.on('console', (msg) => {
+      if (msg.type() === 'error') errors.push(msg.text());
+    });
+    page.on('pageerror', (err) => errors.push(String(err)));
+    const s = await runBench(page, server.url, { kind, timeout: 240_000 });
+    const { timeline, parts, ...summary } = s.bench;
+    console.log(`bench=${kind}: ${JSON.stringify(summary)}`);
+    assert.equal(s.bench.kind, kind);
+    assert.ok(s.bench.selected >= 1000, `M = ${s.bench.selected}`);
+    assert.ok(s.bench.exact_after_ms > 0, 'the exact model landed');
+    assert.equal(s.refactor.running, false);
+    assert.equal(s.replay, null);
+    assert.equal(s.last_error, null);
+    if (kind === 'slider') {
+      assert.equal(s.bench.frames, 90, 'one slider change per frame');
+      assert.ok(s.refactor.last_ms > 0);
+    } else {
+      assert.ok(s.bench.frames > 1, 'the replay was spread over frames');
+    }
+    const shot = decodePng(await page.screenshot({ path: path.join(ARTIFACTS, `bench-${kind}.png`) }));
+    assert.ok(colours(shot) > 20, 'the canvas shows the field');
+    assert.deepEqual(errors, []);
+    await page.close();
+  });
+}
