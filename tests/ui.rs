@@ -458,3 +458,249 @@ fn the_convergence_layer_shades_a_circulation_drawn_against_the_flow_and_switche
     assert_eq!(h.state().status().convergence, None, "switched off");
     assert_eq!(image_meshes(&h), 0, "nothing painted once off");
 }
+
+/// The app at a phone's size (points = CSS pixels), a few frames in.
+fn phone() -> Harness<'static, GpmdsApp> {
+    let mut h = Harness::builder()
+        .with_size(vec2(400.0, 820.0))
+        .build_ui_state(|ui, app: &mut GpmdsApp| app.show(ui, None), GpmdsApp::new());
+    h.run_steps(3);
+    h
+}
+
+#[test]
+fn on_a_narrow_screen_the_canvas_takes_the_width_and_the_drawer_opens_and_closes() {
+    let mut h = phone();
+    // (kittest puts an 8-point margin around the app.)
+    let canvas = h.state().canvas_rect().unwrap();
+    assert_eq!(canvas.width(), 400.0 - 16.0, "the canvas shares the screen: {canvas:?}");
+    assert!(canvas.top() < 90.0 && canvas.bottom() == 820.0 - 8.0, "{canvas:?}");
+    assert!(h.state().status().narrow);
+    assert!(!h.state().drawer_open(), "the drawer starts closed");
+    assert!(h.query_by_label("Original dynamics").is_none(), "panel contents shown with the drawer closed");
+    // The main actions are one tap away on the toolbar.
+    for name in ["Draw", "Launch", "Undo", "Examples", "Save picture", "?"] {
+        assert!(h.query_by_label(name).is_some(), "no {name} on the toolbar");
+    }
+
+    h.get_by_label("Menu").click();
+    h.run_steps(3); // (a new area is laid out invisibly in its first frame)
+    assert!(h.state().drawer_open());
+    assert!(h.query_by_label("Original dynamics").is_some(), "the drawer shows the panel");
+    let drawer = h.state().status().widgets["drawer"];
+    assert!(drawer[2] < 380.0 && drawer[2] > 300.0, "drawer {drawer:?}");
+    // A tap beside the drawer closes it and draws nothing.
+    let beside = pos2(0.5 * (drawer[2] + 392.0), 500.0);
+    h.hover_at(beside);
+    h.step();
+    button(&h, beside, true, PointerButton::Primary);
+    h.step();
+    button(&h, beside, false, PointerButton::Primary);
+    h.run_steps(2);
+    assert!(!h.state().drawer_open(), "a tap beside the drawer closes it");
+    assert!(h.state().strokes().is_empty());
+    assert_eq!(h.state().status().trajectories, 0);
+
+    // Escape closes it too; the canvas is the same as before.
+    h.get_by_label("Menu").click();
+    h.run_steps(2);
+    assert!(h.state().drawer_open());
+    h.key_press(egui::Key::Escape);
+    h.run_steps(2);
+    assert!(!h.state().drawer_open());
+    assert_eq!(h.state().canvas_rect().unwrap(), canvas);
+}
+
+#[test]
+fn on_a_phone_a_stroke_started_at_a_quarter_of_the_width_draws() {
+    let mut h = phone();
+    let (a, b) = (pos2(100.0, 400.0), pos2(300.0, 560.0));
+    left_drag(&mut h, a, b, 16);
+    let app = h.state();
+    assert_eq!(app.strokes().len(), 1);
+    let first = app.world_to_screen(app.strokes()[0].samples[0].x).unwrap();
+    assert!(first.distance(a) < 1.5, "first sample at {first:?}");
+}
+
+#[test]
+fn a_wide_screen_keeps_the_side_panel() {
+    let h = harness();
+    let canvas = h.state().canvas_rect().unwrap();
+    assert!(!h.state().status().narrow);
+    assert!((canvas.left() - 290.0).abs() < 12.0 && canvas.right() > 1185.0, "{canvas:?}");
+    assert!(h.query_by_label("Original dynamics").is_some());
+    assert!(h.query_by_label("Menu").is_none(), "no drawer button on a wide screen");
+}
+
+#[test]
+fn question_mark_and_f1_toggle_the_help_and_escape_closes_it() {
+    let mut h = harness();
+    let title = "What am I looking at?";
+    assert!(h.query_by_label(title).is_none());
+    h.key_press(egui::Key::F1);
+    h.run_steps(2);
+    assert!(h.state().status().help_open && h.query_by_label(title).is_some(), "F1 opens the help");
+    h.key_press(egui::Key::F1);
+    h.run_steps(2);
+    assert!(!h.state().status().help_open, "F1 again closes it");
+    h.key_press_modifiers(Modifiers::SHIFT, egui::Key::Questionmark);
+    h.run_steps(2);
+    assert!(h.query_by_label(title).is_some(), "? opens the help");
+    h.key_press(egui::Key::Escape);
+    h.run_steps(2);
+    assert!(h.query_by_label(title).is_none(), "Escape closes it");
+    // On a phone the help fits the screen.
+    let mut p = phone();
+    p.get_by_label("?").click();
+    p.run_steps(3);
+    let window = p.get_by_label(title).rect();
+    assert!(window.left() >= 0.0 && window.right() <= 400.0, "help window {window:?} off a 400-point screen");
+}
+
+/// eframe storage in memory (what localStorage is on the web).
+#[derive(Default)]
+struct MemoryStorage(std::collections::HashMap<String, String>);
+
+impl eframe::Storage for MemoryStorage {
+    fn get_string(&self, key: &str) -> Option<String> {
+        self.0.get(key).cloned()
+    }
+    fn set_string(&mut self, key: &str, value: String) {
+        self.0.insert(key.to_owned(), value);
+    }
+    fn remove_string(&mut self, key: &str) {
+        self.0.remove(key);
+    }
+    fn flush(&mut self) {}
+}
+
+#[test]
+fn the_first_visit_hint_goes_after_the_first_stroke_and_stays_away_next_time() {
+    let mut h = harness();
+    assert!(h.state().status().hint, "a fresh visit shows the hint");
+    // Pan and zoom do not dismiss it; a click does not either.
+    h.event(Event::Zoom(1.5));
+    h.run_steps(2);
+    assert!(h.state().status().hint);
+    left_drag(&mut h, pos2(600.0, 300.0), pos2(900.0, 500.0), 12);
+    assert!(!h.state().status().hint, "the hint stays after the first stroke");
+    // Undo brings the empty canvas back, not the hint.
+    h.get_by_label("Undo").click();
+    h.run_steps(2);
+    assert!(h.state().strokes().is_empty() && !h.state().status().hint);
+
+    let mut storage = MemoryStorage::default();
+    eframe::App::save(h.state_mut(), &mut storage);
+    assert_eq!(storage.0.get(gpmds::app::hint::STORAGE_KEY).map(String::as_str), Some("1"));
+    let mut again = Harness::builder().with_size(vec2(1200.0, 800.0)).build_ui_state(
+        |ui, app: &mut GpmdsApp| app.show(ui, None),
+        GpmdsApp::new().with_hint_from(Some(&storage as &dyn eframe::Storage)),
+    );
+    again.run_steps(3);
+    assert!(!again.state().status().hint, "the hint came back on the next visit");
+    // An unvisited browser (empty storage) shows it.
+    let empty = MemoryStorage::default();
+    let mut fresh = Harness::builder().with_size(vec2(1200.0, 800.0)).build_ui_state(
+        |ui, app: &mut GpmdsApp| app.show(ui, None),
+        GpmdsApp::new().with_hint_from(Some(&empty as &dyn eframe::Storage)),
+    );
+    fresh.run_steps(3);
+    assert!(fresh.state().status().hint);
+}
+
+#[test]
+fn performance_statistics_are_collapsed_until_asked_for() {
+    let mut h = harness();
+    assert!(h.query_by_label("collected").is_some(), "the learner's counters are shown");
+    for label in ["frame CPU p50", "frame CPU p95", "last field rebuild", "field rebuilds"] {
+        assert!(h.query_by_label(label).is_none(), "{label} shown before Performance is opened");
+    }
+    h.get_by_label("Performance").click();
+    h.run_steps(2);
+    for label in ["frame CPU p50", "frame CPU p95", "last field rebuild", "field rebuilds"] {
+        assert!(h.query_by_label(label).is_some(), "{label} missing under Performance");
+    }
+}
+
+#[test]
+fn a_long_press_launches_a_trajectory_and_draws_nothing() {
+    let mut h = Harness::builder()
+        .with_size(vec2(1200.0, 800.0))
+        .with_step_dt(0.1)
+        .build_ui_state(|ui, app: &mut GpmdsApp| app.show(ui, None), GpmdsApp::new());
+    h.run_steps(3);
+    let p = pos2(1000.0, 250.0);
+    h.hover_at(p);
+    h.step();
+    button(&h, p, true, PointerButton::Primary);
+    h.step();
+    h.run_steps(3); // 0.3 s: not yet
+    assert_eq!(h.state().status().trajectories, 0, "launched before the long-press was due");
+    h.run_steps(4); // 0.7 s
+    assert_eq!(h.state().status().trajectories, 1, "a long-press launches");
+    button(&h, p, false, PointerButton::Primary);
+    h.run_steps(3);
+    let app = h.state();
+    assert_eq!(app.status().trajectories, 1, "the release must not launch again");
+    assert!(app.strokes().is_empty(), "a long-press must not draw");
+    let start = app.trajectories()[0].points[0];
+    let at = app.world_to_screen(start).unwrap();
+    assert!(at.distance(p) < 1.5, "launched at {at:?}, pressed at {p:?}");
+}
+
+#[test]
+fn a_two_finger_pinch_zooms_about_the_fingers() {
+    let mut h = harness();
+    let touch = |h: &Harness<'_, GpmdsApp>, id: u64, phase: egui::TouchPhase, pos: Pos2| {
+        h.event(Event::Touch {
+            device_id: egui::TouchDeviceId(1),
+            id: egui::TouchId(id),
+            phase,
+            pos,
+            force: None,
+        });
+    };
+    // As eframe's web backend does: the first finger is also the pointer (press, moves, release).
+    let centre = pos2(800.0, 420.0);
+    let w_before = h.state().screen_to_world(centre).unwrap();
+    let scale_before = h.state().status().view[2];
+    let d0 = 40.0;
+    let left = |d: f32| centre - vec2(d, 0.0);
+    h.hover_at(left(d0));
+    touch(&h, 1, egui::TouchPhase::Start, left(d0));
+    button(&h, left(d0), true, PointerButton::Primary);
+    h.step();
+    touch(&h, 2, egui::TouchPhase::Start, centre + vec2(d0, 0.0));
+    h.step();
+    for k in 1..=10 {
+        let d = d0 * (1.0 + k as f32 / 10.0);
+        h.hover_at(left(d));
+        touch(&h, 1, egui::TouchPhase::Move, left(d));
+        touch(&h, 2, egui::TouchPhase::Move, centre + vec2(d, 0.0));
+        h.step();
+    }
+    touch(&h, 2, egui::TouchPhase::End, centre + vec2(2.0 * d0, 0.0));
+    touch(&h, 1, egui::TouchPhase::End, left(2.0 * d0));
+    button(&h, left(2.0 * d0), false, PointerButton::Primary);
+    h.run_steps(3);
+    let app = h.state();
+    let ratio = app.status().view[2] / scale_before;
+    assert!((ratio - 2.0).abs() < 0.1, "fingers twice as far apart zoom by {ratio}");
+    let w_after = app.screen_to_world(centre).unwrap();
+    let moved_pts = (w_after[0] - w_before[0]).hypot(w_after[1] - w_before[1]) * app.status().view[2];
+    assert!(moved_pts < 3.0, "the point between the fingers moved by {moved_pts} points");
+    assert!(app.strokes().is_empty(), "a pinch must not draw");
+}
+
+#[test]
+fn save_picture_without_a_renderer_reports_a_clear_error() {
+    // kittest paints nothing, so no frame arrives: the app must say so, not hang or panic.
+    let mut h = harness();
+    h.get_by_label("Save picture").click();
+    h.run_steps(40);
+    let status = h.state().status();
+    let err = status.last_error.as_deref().unwrap_or("");
+    assert!(err.contains("picture not saved") && err.contains("no picture"), "{err:?}");
+    assert_eq!(status.pictures, 0);
+    assert!(status.hint, "the hint is back after the capture gave up");
+}

@@ -17,6 +17,13 @@ const SCALE_RANGE: (f64, f64) = (1e-3, 1e6);
 /// Wheel sensitivity: zoom factor `exp(scroll_points * WHEEL_ZOOM)`.
 const WHEEL_ZOOM: f64 = 0.0025;
 
+/// A press held this long (seconds) without moving is a long-press: it launches a trajectory (the
+/// touch and pen equivalent of Shift+click). Shorter than egui's click limit, so it wins over a click.
+pub const LONG_PRESS_S: f64 = 0.5;
+
+/// How far (points) a long-press may wander; egui starts a drag at 6 points.
+const LONG_PRESS_SLOP: f32 = 6.0;
+
 /// An axis-aligned world rectangle (`min` <= `max` componentwise).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WorldRect {
@@ -154,18 +161,34 @@ pub struct CanvasInput {
     pub view_changed: bool,
     /// World position under the pointer, if it is over the canvas.
     pub hover: Option<[f64; 2]>,
+    /// A long-press fired this frame at this world point (launch a trajectory there).
+    pub long_press: Option<[f64; 2]>,
+    /// The press in progress (or released this frame) was a long-press: its click is not a click.
+    pub press_consumed: bool,
 }
 
-/// Stateful input handling for the canvas (it remembers the last sample of the stroke in progress).
+/// A press on the canvas that has not moved (yet): a long-press candidate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Hold {
+    origin: Pos2,
+    t0: f64,
+    still: bool,
+    fired: bool,
+}
+
+/// Stateful input handling for the canvas (it remembers the last sample of the stroke in progress
+/// and the press that may become a long-press).
 #[derive(Debug, Clone, Default)]
 pub struct CanvasInteraction {
     last: Option<(f64, Pos2)>,
+    hold: Option<Hold>,
 }
 
 impl CanvasInteraction {
     /// Allocates `rect` for the canvas, applies pan/zoom gestures to `view`, and reports stroke
-    /// samples. Left drag draws (only when `draw` is true); middle drag or two fingers pan; wheel or
-    /// pinch zoom about the pointer.
+    /// samples. Left drag draws (only when `draw` is true); middle drag or two fingers pan; the wheel
+    /// zooms about the pointer, a pinch about the fingers' centre. A press held still for
+    /// [`LONG_PRESS_S`] is reported as a long-press (and cancels a stroke it may have begun).
     ///
     /// Sample times: egui stamps a frame, not each event, so the `n` pointer moves that arrive in one
     /// frame get times spread evenly over `(t_last, t_frame]`; the first sample is the press origin at
@@ -179,7 +202,7 @@ impl CanvasInteraction {
     ) -> (Response, CanvasInput) {
         let response = ui.allocate_rect(rect, Sense::click_and_drag());
         let mut out = CanvasInput::default();
-        let (time, scroll, zoom, touch, moves, press) = ui.input(|i| {
+        let (time, scroll, zoom, touch, moves, press, down, latest) = ui.input(|i| {
             let moves: Vec<Pos2> = i
                 .events
                 .iter()
@@ -189,7 +212,17 @@ impl CanvasInteraction {
                 })
                 .collect();
             let press = i.pointer.press_origin().zip(i.pointer.press_start_time());
-            (i.time, i.smooth_scroll_delta, i.zoom_delta(), i.multi_touch(), moves, press)
+            let down = i.pointer.primary_down();
+            (
+                i.time,
+                i.smooth_scroll_delta,
+                i.zoom_delta(),
+                i.multi_touch(),
+                moves,
+                press,
+                down,
+                i.pointer.latest_pos(),
+            )
         });
 
         // Pan and zoom.
@@ -201,7 +234,8 @@ impl CanvasInteraction {
             view.pan_points(t.translation_delta);
             out.view_changed |= t.translation_delta != Vec2::ZERO;
         }
-        if let Some(anchor) = response.hover_pos() {
+        let fingers = touch.map(|t| t.center_pos).filter(|p| rect.contains(*p));
+        if let Some(anchor) = fingers.or_else(|| response.hover_pos()) {
             let factor = (f64::from(scroll.y) * WHEEL_ZOOM).exp() * f64::from(zoom);
             if (factor - 1.0).abs() > 1e-6 {
                 view.zoom_about(rect, anchor, factor);
@@ -213,7 +247,14 @@ impl CanvasInteraction {
         let from_screen = view.to_screen(rect).inverse();
         let world = |p: Pos2| to_world(from_screen.transform_pos(p));
         let drawing = touch.is_none() && (draw || self.last.is_some());
-        if response.drag_started_by(PointerButton::Primary) && drawing {
+        if self.track_hold(&response, press, down, latest, touch.is_some(), time, ui) {
+            out.long_press = self.hold.map(|h| world(h.origin));
+            if self.last.take().is_some() {
+                out.stroke_cancelled = true;
+            }
+        }
+        let consumed = self.hold.is_some_and(|h| h.fired);
+        if response.drag_started_by(PointerButton::Primary) && drawing && !consumed {
             out.stroke_began = true;
             let (origin, t0) =
                 press.unwrap_or((response.interact_pointer_pos().unwrap_or(rect.center()), time));
@@ -234,7 +275,48 @@ impl CanvasInteraction {
             }
         }
         out.hover = response.hover_pos().map(world);
+        out.press_consumed = consumed;
+        if !down {
+            self.hold = None;
+        }
         (response, out)
+    }
+
+    /// Follows a press on the canvas: marks it moved past [`LONG_PRESS_SLOP`], fires the long-press
+    /// once it has been held still for [`LONG_PRESS_S`] (returns true in that frame only), and asks
+    /// for a frame when it will be due (a finger held still sends no events).
+    #[allow(clippy::too_many_arguments)]
+    fn track_hold(
+        &mut self,
+        response: &Response,
+        press: Option<(Pos2, f64)>,
+        down: bool,
+        latest: Option<Pos2>,
+        multi_touch: bool,
+        time: f64,
+        ui: &Ui,
+    ) -> bool {
+        if self.hold.is_none()
+            && down
+            && response.is_pointer_button_down_on()
+            && let Some((origin, t0)) = press
+        {
+            self.hold = Some(Hold { origin, t0, still: true, fired: false });
+        }
+        let Some(hold) = self.hold.as_mut() else { return false };
+        if multi_touch || latest.is_some_and(|p| p.distance(hold.origin) > LONG_PRESS_SLOP) {
+            hold.still = false;
+        }
+        if !(down && hold.still && !hold.fired) {
+            return false;
+        }
+        let held = time - hold.t0;
+        if held >= LONG_PRESS_S {
+            hold.fired = true;
+            return true;
+        }
+        ui.ctx().request_repaint_after(std::time::Duration::from_secs_f64(LONG_PRESS_S - held + 0.01));
+        false
     }
 
     fn push_moves(

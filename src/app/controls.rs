@@ -8,7 +8,7 @@ use crate::model::{Budget, ModelSettings, PruneRule};
 use egui::{Color32, RichText, Ui};
 
 use super::heatmap::HeatLayer;
-use super::status::StatusReport;
+use super::status::{StatusReport, WidgetRects, record};
 
 /// Which family of original dynamics is selected.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -241,6 +241,8 @@ pub struct Changes {
     pub fit_hyperparameters: bool,
     /// An example was chosen (index into the examples list).
     pub example: Option<usize>,
+    /// "Save picture" was pressed.
+    pub picture: bool,
 }
 
 /// Progress of a running hyperparameter fit, for display.
@@ -267,6 +269,8 @@ pub struct PanelInfo<'a> {
     pub examples: &'a [&'static str],
     /// The hyperparameter fit, if one ran.
     pub fit: Option<FitProgress>,
+    /// Prefix of the names under which the panel's controls are recorded (`""` or `"drawer."`).
+    pub prefix: &'static str,
 }
 
 /// The original-dynamics section: family, rate and swirl (eigenvalues `-rate (1 +- i tan swirl)`, so
@@ -377,53 +381,66 @@ pub fn display_section(ui: &mut Ui, display: &mut DisplaySettings) -> bool {
     *display != before
 }
 
-/// Mode and history actions.
-pub fn actions_section(ui: &mut Ui, controls: &mut Controls, history: (usize, usize), changes: &mut Changes) {
+/// Mode and history actions; records where the main ones are drawn in `rects` (names prefixed with
+/// `prefix`).
+pub fn actions_section(
+    ui: &mut Ui,
+    controls: &mut Controls,
+    history: (usize, usize),
+    changes: &mut Changes,
+    (rects, prefix): (&mut WidgetRects, &str),
+) {
     ui.horizontal(|ui| {
-        ui.selectable_value(&mut controls.mode, Mode::Draw, "Draw");
-        ui.selectable_value(&mut controls.mode, Mode::Launch, "Launch");
+        let draw = ui.selectable_value(&mut controls.mode, Mode::Draw, "Draw");
+        record(rects, prefix, "mode_draw", &draw);
+        let launch = ui.selectable_value(&mut controls.mode, Mode::Launch, "Launch").on_hover_text(
+            "A click (or a long-press) launches a trajectory; Shift+click does it in Draw mode too",
+        );
+        record(rects, prefix, "mode_launch", &launch);
     });
     ui.horizontal_wrapped(|ui| {
-        changes.undo = ui.add_enabled(history.0 > 0, egui::Button::new("Undo")).clicked();
+        let undo = ui.add_enabled(history.0 > 0, egui::Button::new("Undo"));
+        record(rects, prefix, "undo", &undo);
+        changes.undo = undo.clicked();
         changes.redo = ui.add_enabled(history.1 > 0, egui::Button::new("Redo")).clicked();
         changes.clear = ui.button("Clear all").clicked();
         changes.clear_trajectories = ui.button("Clear trajectories").clicked();
         changes.fit_view = ui.button("Fit view").clicked();
-        if ui.selectable_label(controls.help, "? Help").clicked() {
+        let picture =
+            ui.button("Save picture").on_hover_text("Download the canvas as a PNG at screen resolution");
+        record(rects, prefix, "save_picture", &picture);
+        changes.picture = picture.clicked();
+        let help = ui.selectable_label(controls.help, "? Help").on_hover_text("Also: the ? key or F1");
+        record(rects, prefix, "help", &help);
+        if help.clicked() {
             controls.help = !controls.help;
         }
     });
 }
 
-/// The examples menu; returns the chosen index.
-pub fn examples_section(ui: &mut Ui, names: &[&'static str]) -> Option<usize> {
+/// The examples menu; returns the chosen index and the menu button's response.
+pub fn examples_section(ui: &mut Ui, names: &[&'static str]) -> (Option<usize>, egui::Response) {
     let mut chosen = None;
-    ui.menu_button("Examples", |ui| {
+    let menu = ui.menu_button("Examples", |ui| {
         for (i, name) in names.iter().enumerate() {
-            if ui.button(*name).clicked() {
+            if ui.add(egui::Button::new(*name).min_size(egui::vec2(0.0, 30.0))).clicked() {
                 chosen = Some(i);
                 ui.close();
             }
         }
     });
-    chosen
+    (chosen, menu.response)
 }
 
-/// Read-only counters and timings.
+/// Read-only counters (what a learner may want to know) and the last error.
 pub fn status_section(ui: &mut Ui, status: &StatusReport) {
-    let ms = |v: Option<f32>| v.map_or_else(|| "–".to_owned(), |v| format!("{v:.2} ms"));
     egui::Grid::new("status_grid").num_columns(2).striped(true).show(ui, |ui| {
         for (k, v) in [
             ("collected", status.collected.to_string()),
             ("selected / rejected", format!("{} / {}", status.selected, status.rejected)),
             ("GP size M", status.m.to_string()),
-            ("last GP update", ms(status.gp_update_ms)),
-            ("last field rebuild", ms(status.render_ms)),
-            ("frame CPU p50", ms(status.frame_cpu_ms_p50)),
-            ("frame CPU p95", ms(status.frame_cpu_ms_p95)),
             ("strokes", status.strokes.to_string()),
             ("trajectories", status.trajectories.to_string()),
-            ("streamlines", status.streamlines.to_string()),
         ] {
             ui.label(k);
             ui.monospace(v);
@@ -435,17 +452,39 @@ pub fn status_section(ui: &mut Ui, status: &StatusReport) {
     }
 }
 
+/// Timings and rebuild counts (for whoever tunes the app; collapsed by default).
+pub fn performance_section(ui: &mut Ui, status: &StatusReport) {
+    let ms = |v: Option<f32>| v.map_or_else(|| "–".to_owned(), |v| format!("{v:.2} ms"));
+    egui::Grid::new("performance_grid").num_columns(2).striped(true).show(ui, |ui| {
+        for (k, v) in [
+            ("last GP update", ms(status.gp_update_ms)),
+            ("last field rebuild", ms(status.render_ms)),
+            ("field rebuilds", status.render_rebuilds.to_string()),
+            ("frame CPU p50", ms(status.frame_cpu_ms_p50)),
+            ("frame CPU p95", ms(status.frame_cpu_ms_p95)),
+            ("streamlines", status.streamlines.to_string()),
+            ("particles", status.particles.to_string()),
+        ] {
+            ui.label(k);
+            ui.monospace(v);
+            ui.end_row();
+        }
+    });
+}
+
 /// The whole panel. Cost: a few dozen widgets.
-pub fn panel(ui: &mut Ui, controls: &mut Controls, info: PanelInfo<'_>) -> Changes {
+pub fn panel(ui: &mut Ui, controls: &mut Controls, info: PanelInfo<'_>, rects: &mut WidgetRects) -> Changes {
     let mut changes = Changes::default();
     ui.horizontal(|ui| {
         ui.heading("GP-MDS");
         ui.add_space(8.0);
-        changes.example = examples_section(ui, info.examples);
+        let (chosen, menu) = examples_section(ui, info.examples);
+        changes.example = chosen;
+        record(rects, info.prefix, "examples", &menu);
     });
     ui.label(RichText::new("Draw corrections; the flow bends under the pen").weak());
     ui.separator();
-    actions_section(ui, controls, info.history, &mut changes);
+    actions_section(ui, controls, info.history, &mut changes, (rects, info.prefix));
     ui.separator();
     egui::CollapsingHeader::new("Original dynamics").default_open(true).show(ui, |ui| {
         changes.base = base_section(ui, &mut controls.base);
@@ -466,6 +505,9 @@ pub fn panel(ui: &mut Ui, controls: &mut Controls, info: PanelInfo<'_>) -> Chang
     egui::CollapsingHeader::new("Statistics")
         .default_open(true)
         .show(ui, |ui| status_section(ui, info.status));
+    egui::CollapsingHeader::new("Performance")
+        .default_open(false)
+        .show(ui, |ui| performance_section(ui, info.status));
     changes
 }
 

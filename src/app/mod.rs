@@ -18,9 +18,12 @@ pub mod exit_after;
 pub mod frame_parts;
 mod heatmap;
 mod help;
+pub mod hint;
+pub mod layout;
 mod legend;
 mod live_means;
 mod particles;
+pub mod picture;
 pub mod render;
 pub mod status;
 mod training;
@@ -42,7 +45,7 @@ use crate::model::GpMds;
 use crate::seds::SedsParams;
 use crate::session::{Operation, Session};
 use egui::emath::RectTransform;
-use egui::{Align2, Color32, FontId, Key, Modifiers, Pos2, Shape, Stroke, Ui};
+use egui::{Align2, Color32, FontId, Key, Modifiers, Pos2, Rect, Shape, Stroke, Ui};
 
 use bench::{Bench, BenchStep};
 use canvas::{CanvasInteraction, Sample, View, WorldRect, screen_of};
@@ -52,7 +55,7 @@ use frame_parts::{FrameParts, Lap};
 use heatmap::HeatTexture;
 use particles::{MAX_PARTICLES, Particles};
 use render::{FieldKey, LineStyle, RenderCache};
-use status::{FrameTimes, StatusReport};
+use status::{FrameTimes, StatusReport, WidgetRects};
 use trajectories::{MAX_TRAJECTORIES, Trajectory};
 
 use demos::{DemosAction, DemosState};
@@ -150,6 +153,15 @@ pub struct GpmdsApp {
     note: Option<String>,
     saved_rev: Option<u64>,
     persist: bool,
+    /// Narrow screen (see [`layout::NARROW_WIDTH`]) as of the last frame.
+    narrow: bool,
+    drawer_open: bool,
+    hint: hint::Hint,
+    hint_visible: bool,
+    picture: picture::PictureJob,
+    pictures: usize,
+    canvas_rect: Option<Rect>,
+    widgets: WidgetRects,
 }
 
 impl Default for GpmdsApp {
@@ -215,7 +227,38 @@ impl GpmdsApp {
             note: None,
             saved_rev: None,
             persist: true,
+            narrow: false,
+            drawer_open: false,
+            hint: hint::Hint::default(),
+            hint_visible: false,
+            picture: picture::PictureJob::Idle,
+            pictures: 0,
+            canvas_rect: None,
+            widgets: WidgetRects::new(),
         }
+    }
+
+    /// Takes the first-visit hint's state from `storage` (it stays away once a stroke was drawn in
+    /// this browser; without storage it shows until the first stroke of this run).
+    pub fn with_hint_from(mut self, storage: Option<&dyn eframe::Storage>) -> Self {
+        self.hint = hint::Hint::from_storage(storage);
+        self
+    }
+
+    /// Marks the first-visit hint as seen (as after a first stroke), e.g. for scripted runs.
+    pub fn without_hint(mut self) -> Self {
+        self.hint.seen = true;
+        self
+    }
+
+    /// Whether the drawer (narrow screens) is open.
+    pub fn drawer_open(&self) -> bool {
+        self.drawer_open
+    }
+
+    /// The drawing canvas as of the last frame (points).
+    pub fn canvas_rect(&self) -> Option<Rect> {
+        self.canvas_rect
     }
 
     /// Publishes the status into `sink` after every frame.
@@ -595,29 +638,24 @@ impl GpmdsApp {
             history: self.session.history_depth(),
             examples: &examples::NAMES,
             fit: self.fit_progress,
+            prefix: "",
         };
-        let seds_running = self.seds.is_some();
-        let note = self.note.clone();
+        let ctx = ui.ctx().clone();
+        self.poll_picture(&ctx);
+        let screen = ui.max_rect();
+        self.narrow = layout::is_narrow(screen);
+        self.drawer_open &= self.narrow;
+        let mut rects = WidgetRects::new();
         let mut lap = Lap::start();
-        let (changes, data_action, session_action) = egui::Panel::left("controls")
-            .resizable(false)
-            .exact_size(290.0)
-            .show(ui, |ui| {
-                egui::ScrollArea::vertical()
-                    .show(ui, |ui| {
-                        let changes = controls::panel(ui, &mut self.controls, info);
-                        ui.separator();
-                        let data = demos::demos_panel(ui, &mut self.data);
-                        ui.separator();
-                        let session = session_section(ui, seds_running, note.as_deref());
-                        (changes, data, session)
-                    })
-                    .inner
-            })
-            .inner;
+        let (changes, data_action, session_action) = if self.narrow {
+            self.narrow_panels(ui, info, &mut rects)
+        } else {
+            self.side_panel(ui, info, &mut rects)
+        };
+        self.widgets = rects;
         self.parts.panel = lap.split();
         self.apply(changes);
-        self.data_frame(&ui.ctx().clone(), data_action, session_action);
+        self.data_frame(&ctx, data_action, session_action);
         self.step_fit();
         self.keyboard(ui);
         // No fill: the canvas background is the clear colour (see `clear_color`), which saves the
@@ -625,15 +663,24 @@ impl GpmdsApp {
         egui::CentralPanel::default().frame(egui::Frame::NONE).show(ui, |ui| {
             self.canvas(ui);
         });
-        if self.controls.help {
+        if self.controls.help && !self.picture.busy() {
             let mut open = true;
+            let width = (screen.width() - 24.0).min(420.0);
+            let offset =
+                if self.narrow { egui::Vec2::ZERO } else { egui::vec2(0.5 * layout::PANEL_WIDTH, 0.0) };
             egui::Window::new("What am I looking at?")
                 .open(&mut open)
-                .default_width(420.0)
-                .anchor(Align2::CENTER_CENTER, egui::vec2(140.0, 0.0))
+                .default_width(width)
+                .max_width(width)
+                .max_height((screen.height() - 120.0).max(160.0))
+                .vscroll(true)
+                .anchor(Align2::CENTER_CENTER, offset)
                 .collapsible(false)
-                .show(ui.ctx(), help::contents);
+                .show(&ctx, help::contents);
             self.controls.help = open;
+        }
+        if let Some(canvas) = self.canvas_rect {
+            self.picture.start(&ctx, canvas);
         }
         if self.gp_ms > 0.0 {
             self.gp_update_ms = Some(self.gp_ms as f32);
@@ -647,8 +694,96 @@ impl GpmdsApp {
             b.record_parts(parts, t_update);
         }
         self.frames += 1;
-        self.publish();
+        self.publish(ui.ctx().pixels_per_point());
         self.scripted_exit(ui.ctx());
+    }
+
+    /// The wide layout: the side panel of every control.
+    fn side_panel(
+        &mut self,
+        ui: &mut Ui,
+        info: PanelInfo<'_>,
+        rects: &mut WidgetRects,
+    ) -> (Changes, DemosAction, SessionAction) {
+        egui::Panel::left("controls")
+            .resizable(false)
+            .exact_size(layout::PANEL_WIDTH)
+            .show(ui, |ui| {
+                egui::ScrollArea::vertical().show(ui, |ui| self.panel_contents(ui, info, rects)).inner
+            })
+            .inner
+    }
+
+    /// The narrow layout: the toolbar on top, the panel's contents in a drawer over the canvas.
+    fn narrow_panels(
+        &mut self,
+        ui: &mut Ui,
+        info: PanelInfo<'_>,
+        rects: &mut WidgetRects,
+    ) -> (Changes, DemosAction, SessionAction) {
+        let history = info.history;
+        let bar = egui::Panel::top("toolbar").show(ui, |ui| {
+            layout::toolbar(ui, &mut self.controls, self.drawer_open, history, info.examples, rects)
+        });
+        let (tools, top) = (bar.inner, bar.response.rect.bottom());
+        let screen = ui.max_rect();
+        let mut out = (Changes::default(), DemosAction::default(), SessionAction::default());
+        if self.drawer_open && !self.picture.busy() {
+            let ctx = ui.ctx().clone();
+            let drawer = layout::drawer_rect(screen, top);
+            let beside = Rect::from_min_max(egui::pos2(drawer.right(), top), screen.max);
+            if layout::scrim(&ctx, beside) {
+                self.drawer_open = false;
+            }
+            let info = PanelInfo { prefix: "drawer.", ..info };
+            out = layout::drawer(&ctx, drawer, |ui| self.panel_contents(ui, info, rects));
+            let r = drawer;
+            rects.insert("drawer".to_owned(), [r.min.x, r.min.y, r.max.x, r.max.y]);
+        }
+        if tools.menu {
+            self.drawer_open = !self.drawer_open;
+        }
+        if tools.help {
+            self.controls.help = !self.controls.help;
+        }
+        let changes = &mut out.0;
+        changes.undo |= tools.undo;
+        changes.picture |= tools.picture;
+        changes.example = changes.example.or(tools.example);
+        out
+    }
+
+    /// Everything the side panel (or the drawer) shows.
+    fn panel_contents(
+        &mut self,
+        ui: &mut Ui,
+        info: PanelInfo<'_>,
+        rects: &mut WidgetRects,
+    ) -> (Changes, DemosAction, SessionAction) {
+        let seds_running = self.seds.is_some();
+        let changes = controls::panel(ui, &mut self.controls, info, rects);
+        ui.separator();
+        let data = demos::demos_panel(ui, &mut self.data);
+        ui.separator();
+        let session = session_section(ui, seds_running, self.note.as_deref());
+        (changes, data, session)
+    }
+
+    /// Saves the picture once its frame has arrived (see [`picture::PictureJob`]).
+    fn poll_picture(&mut self, ctx: &egui::Context) {
+        let Some(result) = self.picture.poll(ctx) else { return };
+        let saved =
+            result.map_err(|e| e.to_string()).and_then(|png| share_io::download("gpmds-picture.png", &png));
+        match saved {
+            Ok(path) => {
+                self.pictures += 1;
+                self.note = Some(path.map_or_else(
+                    || "picture downloaded".to_owned(),
+                    |p| format!("picture saved: {}", p.display()),
+                ));
+            }
+            Err(e) => self.report_error(format!("picture not saved: {e}")),
+        }
     }
 
     /// Ends a scripted run ([`ExitAfter`]) once it is due: prints the final status on stderr and
@@ -775,6 +910,10 @@ impl GpmdsApp {
         }
         if let Some(i) = changes.example {
             self.load_example(i);
+            self.drawer_open = false;
+        }
+        if changes.picture && !self.picture.busy() {
+            self.picture = picture::PictureJob::Requested;
         }
         self.needs_fit |= changes.fit_view;
     }
@@ -911,6 +1050,25 @@ impl GpmdsApp {
     }
 
     fn keyboard(&mut self, ui: &Ui) {
+        // `?` (any layout: the key that types it) and F1 toggle the help; Escape closes help and
+        // drawer. Not while a text field has the keyboard.
+        if !ui.ctx().egui_wants_keyboard_input() {
+            let (help, escape) = ui.input_mut(|i| {
+                let question = i.consume_key(Modifiers::NONE, Key::Questionmark)
+                    || i.consume_key(Modifiers::SHIFT, Key::Questionmark);
+                (
+                    question || i.consume_key(Modifiers::NONE, Key::F1),
+                    i.consume_key(Modifiers::NONE, Key::Escape),
+                )
+            });
+            if help {
+                self.controls.help = !self.controls.help;
+            }
+            if escape {
+                self.controls.help = false;
+                self.drawer_open = false;
+            }
+        }
         let (redo, undo, delete) = ui.input_mut(|i| {
             let redo = i.consume_key(Modifiers::COMMAND | Modifiers::SHIFT, Key::Z);
             let undo = i.consume_key(Modifiers::COMMAND, Key::Z);
@@ -953,14 +1111,21 @@ impl GpmdsApp {
             self.redo_strokes.clear();
         }
         if input.stroke_ended {
+            let before = self.ops.len();
             self.end_stroke();
+            self.hint.seen |= self.ops.len() > before;
         }
+        self.canvas_rect = Some(rect);
 
         let to_screen = self.view.to_screen(rect);
         self.to_screen = Some(to_screen);
         let visible = self.view.visible(rect);
         let now = ui.input(|i| i.time);
+        if let Some(w) = input.long_press {
+            self.launch(w, now);
+        }
         if response.clicked()
+            && !input.press_consumed
             && let Some(p) = response.interact_pointer_pos().or(response.hover_pos())
         {
             let shift = ui.input(|i| i.modifiers.shift);
@@ -1070,7 +1235,18 @@ impl GpmdsApp {
             let at = legend.right_bottom() + egui::vec2(0.0, 8.0);
             self.convergence.paint_legend(&painter, at, palette::LEGEND_BG, palette::TEXT);
         }
-        self.hover(&painter, rect, &response, &input, &to_screen);
+        let capturing = self.picture.busy();
+        self.hint_visible = !self.hint.seen
+            && self.bench.is_none()
+            && !capturing
+            && self.strokes().is_empty()
+            && self.current.is_none();
+        if self.hint_visible {
+            hint::paint(&painter, rect, palette::TEXT, palette::LEGEND_BG, palette::RAW);
+        }
+        if !capturing {
+            self.hover(&painter, rect, &response, &input, &to_screen);
+        }
         self.parts.shapes += lap.split();
         let converging = display.convergence
             && self.convergence.frame(
@@ -1115,7 +1291,7 @@ impl GpmdsApp {
     fn hover(
         &self,
         painter: &egui::Painter,
-        rect: egui::Rect,
+        rect: Rect,
         response: &egui::Response,
         input: &canvas::CanvasInput,
         to_screen: &RectTransform,
@@ -1157,7 +1333,7 @@ impl GpmdsApp {
         b
     }
 
-    fn publish(&mut self) {
+    fn publish(&mut self, ppp: f32) {
         let counts = self.session.counts();
         self.status = StatusReport {
             frames: self.frames,
@@ -1178,6 +1354,20 @@ impl GpmdsApp {
             particles: self.particles.len(),
             convergence: self.controls.display.convergence.then(|| self.convergence.status()),
             bench: self.bench.as_ref().map(|b| b.report().clone()),
+            narrow: self.narrow,
+            drawer_open: self.drawer_open,
+            help_open: self.controls.help,
+            hint: self.hint_visible,
+            mode: match self.controls.mode {
+                Mode::Draw => "draw",
+                Mode::Launch => "launch",
+            },
+            canvas: self.canvas_rect.map_or([0.0; 4], |r| [r.min.x, r.min.y, r.max.x, r.max.y]),
+            canvas_px: self.canvas_rect.map_or([0; 4], |r| picture::device_region(r, ppp)),
+            pixels_per_point: ppp,
+            view: [self.view.center[0], self.view.center[1], self.view.scale],
+            pictures: self.pictures,
+            widgets: std::mem::take(&mut self.widgets),
         };
         if let Some(sink) = &self.sink
             && let Ok(mut slot) = sink.try_borrow_mut()
@@ -1199,6 +1389,7 @@ impl eframe::App for GpmdsApp {
 
     /// Persists the session (as its share link) whenever it changed since the last save.
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
+        self.hint.save(storage);
         let fingerprint = self.fingerprint();
         // Scripted pages (benchmark, examples) never overwrite the user's saved session.
         if self.persist && self.saved_rev != Some(fingerprint) {

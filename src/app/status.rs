@@ -3,6 +3,8 @@
 //! [`FrameTimes`] is a fixed-size ring buffer of per-frame CPU times; [`StatusReport`] is the plain
 //! struct published after every frame (the web entry serialises it for `window.gpmdsStatus()`).
 
+use std::collections::BTreeMap;
+
 use serde::Serialize;
 
 use super::convergence::ConvergenceStatus;
@@ -118,6 +120,39 @@ pub struct StatusReport {
     pub convergence: Option<ConvergenceStatus>,
     /// The scripted benchmark (`?bench=draw`), when running or done.
     pub bench: Option<BenchReport>,
+    /// The screen is narrow (below [`super::layout::NARROW_WIDTH`] points): toolbar and drawer
+    /// instead of the side panel.
+    pub narrow: bool,
+    /// The drawer (narrow screens) is open.
+    pub drawer_open: bool,
+    /// The help window is open.
+    pub help_open: bool,
+    /// The first-visit hint is shown.
+    pub hint: bool,
+    /// What a primary click or drag on the canvas does: `"draw"` or `"launch"`.
+    pub mode: &'static str,
+    /// The drawing canvas in points, `[x0, y0, x1, y1]`.
+    pub canvas: [f32; 4],
+    /// The drawing canvas in device pixels (what "Save picture" writes), `[x0, y0, x1, y1]`.
+    pub canvas_px: [usize; 4],
+    /// Physical pixels per point.
+    pub pixels_per_point: f32,
+    /// The view: world centre x, y and scale (points per world unit).
+    pub view: [f64; 3],
+    /// Pictures saved since start.
+    pub pictures: usize,
+    /// Where the main controls were drawn this frame (points, `[x0, y0, x1, y1]`), by name: the browser
+    /// tests tap them there. Drawer entries are prefixed `drawer.`.
+    pub widgets: WidgetRects,
+}
+
+/// Screen rectangles of named controls, see [`StatusReport::widgets`].
+pub type WidgetRects = BTreeMap<String, [f32; 4]>;
+
+/// Records `response`'s rectangle as `prefix` + `name` in `rects`.
+pub fn record(rects: &mut WidgetRects, prefix: &str, name: &str, response: &egui::Response) {
+    let r = response.rect;
+    rects.insert(format!("{prefix}{name}"), [r.min.x, r.min.y, r.max.x, r.max.y]);
 }
 
 /// Result of the scripted drawing benchmark.

@@ -89,7 +89,7 @@ async fn start_on_canvas(runner: &eframe::WebRunner, sink: StatusSink) -> Result
             Box::new(move |cc| {
                 GpmdsApp::setup_context(&cc.egui_ctx);
                 let (bench, example) = (bench_requested(), example_requested());
-                let app = GpmdsApp::new().with_status_sink(sink);
+                let app = GpmdsApp::new().with_status_sink(sink).with_hint_from(cc.storage);
                 // A scripted page (benchmark, example) starts from its own state, not the saved one.
                 let app = if bench || example.is_some() { app } else { app.restore(cc.storage) };
                 let off = query_value("off").unwrap_or_default();
