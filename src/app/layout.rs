@@ -21,7 +21,7 @@ pub fn is_narrow(screen: Rect) -> bool {
 /// The drawer's rectangle: from the left edge below `top`, most of the width but at most a panel's.
 pub fn drawer_rect(screen: Rect, top: f32) -> Rect {
     let width = (screen.width() * 0.88).min(PANEL_WIDTH + 30.0);
-    Rect::from_min_max(egui::pos2(screen.left(), top), egui::pos2(screen.left() + width, screen.bottom()))
+    Rect::from_min_max(pos2(screen.left(), top), pos2(screen.left() + width, screen.bottom()))
 }
 
 /// What the toolbar asked for this frame.
