@@ -529,10 +529,12 @@ fn a_new_base_and_rejudging_replay_over_frames_and_land_on_the_blocking_result()
     h.state_mut().replace_session(session.clone());
     h.run_steps(2);
     let before = h.state().session().to_json();
+    let rebuilds = h.state().status().render_rebuilds;
     h.state_mut().controls_mut().base.rate = 1.7;
     h.state_mut().apply_base_sliders();
     h.step();
     let (done, total) = h.state().status().replay.expect("a replay runs");
+    assert!(h.state().status().render_rebuilds > rebuilds, "the preview over the new base is drawn at once");
     assert!(done < total && total > 400, "{done} of {total}");
     assert_eq!(h.state().session().to_json(), before, "the old model stays until the replay lands");
     until_replayed(&mut h, 5000);
@@ -558,7 +560,8 @@ fn a_new_base_and_rejudging_replay_over_frames_and_land_on_the_blocking_result()
 #[test]
 fn cancelling_a_replay_keeps_the_model_and_the_sliders() {
     let mut h = harness();
-    let session = large_session(&h, 400);
+    // Large enough that the replay outlasts the frames before the click (20 ms of replay per frame).
+    let session = large_session(&h, 900);
     h.state_mut().replace_session(session);
     h.run_steps(2);
     let before = h.state().session().to_json();

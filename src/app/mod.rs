@@ -906,10 +906,20 @@ impl GpmdsApp {
 
     fn apply(&mut self, changes: Changes) {
         if changes.base && self.controls.base != self.applied_base && self.replays_live() {
+            // A slider being dragged replaces its own replay; any other one finishes first.
+            if matches!(self.replay.as_ref().map(RunningReplay::after), Some(After::Base(_))) {
+                self.replay = None;
+            }
             self.settle_replay();
-            match self.controls.base.build().and_then(|b| self.session.begin_set_base(b)) {
-                Ok(replay) => {
-                    self.replay = Some(RunningReplay::new(replay, After::Base(self.controls.base)));
+            let started = self.controls.base.build().and_then(|b| {
+                let preview = self.session.model().preview_base(b.clone())?;
+                Ok((self.session.begin_set_base(b)?, preview))
+            });
+            match started {
+                Ok((replay, preview)) => {
+                    let running = RunningReplay::new(replay, After::Base(self.controls.base));
+                    self.replay = Some(running.with_preview(preview));
+                    self.epoch += 1;
                     self.last_error = None;
                 }
                 Err(e) => {
@@ -987,6 +997,9 @@ impl GpmdsApp {
         }
         self.live_params.cancel();
         if reselect && self.replays_live() {
+            if matches!(self.replay.as_ref().map(RunningReplay::after), Some(After::Rejudge)) {
+                self.replay = None;
+            }
             self.settle_replay();
             match self.session.begin_rejudge(settings) {
                 Ok(replay) => {
@@ -1147,11 +1160,15 @@ impl GpmdsApp {
                 self.last_error = Some(format!("replay failed, nothing changed: {e}"));
                 self.controls.base = self.applied_base;
             }
-            Outcome::Cancelled(after) => match after {
-                After::Base(_) => self.controls.base = self.applied_base,
-                After::Seds => self.data.seds_status = Some("SEDS result discarded".to_owned()),
-                After::Rejudge | After::Undo => {}
-            },
+            Outcome::Cancelled(after) => {
+                // The preview, if any, goes: redraw from the session's model.
+                self.epoch += 1;
+                match after {
+                    After::Base(_) => self.controls.base = self.applied_base,
+                    After::Seds => self.data.seds_status = Some("SEDS result discarded".to_owned()),
+                    After::Rejudge | After::Undo => {}
+                }
+            }
         }
     }
 
@@ -1339,7 +1356,11 @@ impl GpmdsApp {
             let style = axes::AxesStyle { grid: palette::GRID, axis: palette::AXIS, text: palette::TEXT };
             axes::paint(&painter, rect, visible, self.view.scale, &to_screen, style);
         }
-        let shown = self.live_params.preview().unwrap_or(self.session.model());
+        let shown = self
+            .live_params
+            .preview()
+            .or_else(|| self.replay.as_ref().and_then(RunningReplay::preview))
+            .unwrap_or(self.session.model());
         let key = FieldKey {
             epoch: self.epoch,
             revision: shown.revision(),

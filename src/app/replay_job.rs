@@ -1,7 +1,8 @@
 //! Replays of the session's history (a new base system from the sliders or from SEDS, "Re-judge all
 //! samples", an undo past a deletion, clear or prune) spread over frames, with progress and a cancel button over the canvas.
 //!
-//! The session keeps showing its current model until the replay is installed
+//! The canvas shows a preview meanwhile where one exists (for a new base: the current corrections over
+//! it, `GpMds::preview_base`), else the session's current model, until the replay is installed
 //! (`crate::session::Replay`: bit for bit the blocking result). A replay costs the sum of the
 //! history's adds, about M^3 / 3 multiply-adds at M points (half a second and more in the browser at
 //! M = 1000), so it gets [`FRAME_BUDGET_MS`] per frame.
@@ -9,6 +10,7 @@
 use egui::{Align2, Ui};
 
 use crate::error::Result;
+use crate::model::GpMds;
 use crate::session::{Replay, Session};
 
 use super::clock;
@@ -39,6 +41,8 @@ pub enum After {
 pub struct RunningReplay {
     replay: Replay,
     after: After,
+    /// What to draw meanwhile, if not the session's current model.
+    preview: Option<GpMds>,
 }
 
 /// What a frame's step or the overlay asks of the app.
@@ -55,7 +59,18 @@ pub enum Outcome {
 impl RunningReplay {
     /// A replay to step, and what completes it.
     pub fn new(replay: Replay, after: After) -> Self {
-        Self { replay, after }
+        Self { replay, after, preview: None }
+    }
+
+    /// Draws `preview` until the replay lands (e.g. the current corrections over a new base).
+    pub fn with_preview(mut self, preview: GpMds) -> Self {
+        self.preview = Some(preview);
+        self
+    }
+
+    /// The model to draw while the replay runs, if not the session's.
+    pub fn preview(&self) -> Option<&GpMds> {
+        self.preview.as_ref()
     }
 
     /// Replays for about [`FRAME_BUDGET_MS`] (everything if `hurry`) and installs the result in

@@ -108,6 +108,28 @@ impl GpMds {
     }
 }
 
+impl GpMds {
+    /// This model's corrections over another original system of the same dimension: the same GP
+    /// (targets as learned against the current base) modulating `base`. A preview while the history is
+    /// replayed over `base`, which re-derives the targets; it differs from that result where the two
+    /// bases' directions or speeds differ at the data. Revision: this model's plus one. Errors: a base
+    /// of another dimension. O(M^2) to copy the factor.
+    pub fn preview_base(&self, base: crate::dynamics::BaseDynamics) -> Result<Self> {
+        use crate::dynamics::Dynamics as _;
+        if base.dim() != self.base.dim() {
+            return Err(Error::DimensionMismatch {
+                what: "preview base",
+                expected: self.base.dim(),
+                got: base.dim(),
+            });
+        }
+        let mut preview = self.clone();
+        preview.base = base;
+        preview.revision = self.revision.wrapping_add(1);
+        Ok(preview)
+    }
+}
+
 /// Indices (ascending) of at most `max_points` training points, the first one in each occupied cell of
 /// a grid of side `cell` (grown by 1.25x until few enough cells are occupied). All points if
 /// `M <= max_points`. O(M) per grid tried.
@@ -205,6 +227,24 @@ mod tests {
         assert!(m.begin_gp_params(bad).is_err());
         assert!(m.preview_gp_params(bad, 100).is_err());
         assert!(m.preview_gp_params(m.settings().gp, 0).is_err());
+    }
+
+    #[test]
+    fn a_base_preview_keeps_the_corrections_over_the_new_flow() {
+        let m = model(80);
+        let faster =
+            crate::dynamics::BaseDynamics::Linear(LinearDynamics::planar(2.0, 0.0, [0.0, 0.0]).unwrap());
+        let preview = m.preview_base(faster.clone()).unwrap();
+        assert_eq!(preview.gp().weights(), m.gp().weights());
+        assert_ne!(preview.revision(), m.revision());
+        for x in [[0.3, 0.2], [-0.5, 0.4], [2.5, 2.5]] {
+            let (old, new) = (m.velocity(&x), preview.velocity(&x));
+            assert!((new[0] - 2.0 * old[0]).abs() < 1e-12 && (new[1] - 2.0 * old[1]).abs() < 1e-12, "{x:?}");
+        }
+        let three = crate::dynamics::BaseDynamics::Linear(
+            LinearDynamics::new(vec![-1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, -1.0], vec![0.0; 3]).unwrap(),
+        );
+        assert!(m.preview_base(three).is_err());
     }
 
     #[test]
