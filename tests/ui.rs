@@ -824,3 +824,21 @@ fn save_picture_without_a_renderer_reports_a_clear_error() {
     assert_eq!(status.pictures, 0);
     assert!(status.hint, "the hint is back after the capture gave up");
 }
+
+#[test]
+fn on_a_narrow_screen_the_legends_fold_away_and_come_back() {
+    let mut h = phone();
+    assert!(!h.state().status().legend, "the legends start folded on a phone");
+    h.get_by_label("Legend").click();
+    h.run_steps(2);
+    assert!(h.state().status().legend);
+    h.get_by_label("Hide legend").click();
+    h.run_steps(2);
+    assert!(!h.state().status().legend);
+    assert!(h.state().strokes().is_empty(), "the taps drew nothing");
+    let wide = harness();
+    assert!(
+        wide.state().status().legend && wide.query_by_label("Legend").is_none(),
+        "wide screens keep them"
+    );
+}

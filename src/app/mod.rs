@@ -164,6 +164,8 @@ pub struct GpmdsApp {
     /// Narrow screen (see [`layout::NARROW_WIDTH`]) as of the last frame.
     narrow: bool,
     drawer_open: bool,
+    /// On narrow screens the legends fold away behind a button (open when true).
+    legend_open: bool,
     hint: hint::Hint,
     hint_visible: bool,
     picture: picture::PictureJob,
@@ -239,6 +241,7 @@ impl GpmdsApp {
             persist: true,
             narrow: false,
             drawer_open: false,
+            legend_open: false,
             hint: hint::Hint::default(),
             hint_visible: false,
             picture: picture::PictureJob::Idle,
@@ -1448,10 +1451,23 @@ impl GpmdsApp {
             line: palette::LINE,
             original: palette::ORIGINAL,
         };
-        let legend = legend::paint(&painter, rect, display.heat, display.original_overlay, style);
-        if display.convergence {
-            let at = legend.right_bottom() + egui::vec2(0.0, 8.0);
-            self.convergence.paint_legend(&painter, at, palette::LEGEND_BG, palette::TEXT);
+        let mut legend_area = rect;
+        if self.narrow {
+            // A phone's canvas is too small for both legends: they fold away behind a button.
+            let label = if self.legend_open { "Hide legend" } else { "Legend" };
+            let button =
+                Rect::from_min_size(rect.right_top() + egui::vec2(-112.0, 8.0), egui::vec2(104.0, 32.0));
+            if ui.put(button, egui::Button::new(label)).clicked() {
+                self.legend_open = !self.legend_open;
+            }
+            legend_area.min.y = button.max.y;
+        }
+        if !self.narrow || self.legend_open {
+            let legend = legend::paint(&painter, legend_area, display.heat, display.original_overlay, style);
+            if display.convergence {
+                let at = legend.right_bottom() + egui::vec2(0.0, 8.0);
+                self.convergence.paint_legend(&painter, at, palette::LEGEND_BG, palette::TEXT);
+            }
         }
         let capturing = self.picture.busy();
         self.hint_visible = !self.hint.seen
@@ -1581,6 +1597,7 @@ impl GpmdsApp {
             bench: self.bench.as_ref().map(|b| b.report().clone()),
             narrow: self.narrow,
             drawer_open: self.drawer_open,
+            legend: !self.narrow || self.legend_open,
             help_open: self.controls.help,
             hint: self.hint_visible,
             mode: match self.controls.mode {

@@ -130,6 +130,8 @@ pub struct StatusReport {
     pub narrow: bool,
     /// The drawer (narrow screens) is open.
     pub drawer_open: bool,
+    /// The legends are shown (on narrow screens they fold away behind a "Legend" button).
+    pub legend: bool,
     /// The help window is open.
     pub help_open: bool,
     /// The first-visit hint is shown.
