@@ -31,10 +31,11 @@ const ROOT = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..')
 const DIST = path.join(ROOT, 'dist');
 const ARTIFACTS = path.join(ROOT, 'test-artifacts');
 const SCALES = [1, 2, 3];
-// Left out: the laptop at scale 3 (3840 x 2400 device pixels, a rare screen). SwiftShader renders its
-// 9.2 MP frames on the CPU, so each injected event waits a frame of seconds and the combination alone
-// took over 140 s (strokes timing out); scale 3 is covered by the tablet (7.1 MP) and the phone.
-const SKIP = new Set(['laptop@3']);
+// The laptop at scale 3 (3840 x 2400 device pixels, 9.2 MP per frame that SwiftShader renders on the
+// CPU) also switches off the full-screen heat texture and the convergence shading: with them each
+// injected event waited a frame of seconds and its strokes timed out. Its input checks are the same.
+const SKIP = new Set([]);
+const LIGHT = new Set(['laptop@3']);
 const PICTURE = new Set(['laptop@1', 'tablet@2', 'phone@3']);
 const SCREENSHOTS = new Set(['laptop@1', 'laptop@2', 'tablet@2', 'phone@3']);
 
@@ -56,7 +57,7 @@ const lerp = (a, b, t) => ({ x: a.x + (b.x - a.x) * t, y: a.y + (b.y - a.y) * t 
 const centre = (r) => ({ x: 0.5 * (r[0] + r[2]), y: 0.5 * (r[1] + r[3]) });
 
 /** A page on a fresh profile at `win` and `scale`, loaded and drawing. */
-async function openDevice(win, scale) {
+async function openDevice(win, scale, light = false) {
   const profile = await fs.mkdtemp(path.join(os.tmpdir(), 'gpmds-device-'));
   const context = await launchDevice(profile, { ...win, scale });
   await context.addInitScript(() => {
@@ -71,7 +72,8 @@ async function openDevice(win, scale) {
   page.on('pageerror', (err) => errors.push(String(err)));
   const cdp = await context.newCDPSession(page);
   await setViewport(cdp, win);
-  await page.goto(`${server.url}?off=points,particles`, { waitUntil: 'load' });
+  const off = light ? 'points,particles,heat,convergence' : 'points,particles';
+  await page.goto(`${server.url}?off=${off}`, { waitUntil: 'load' });
   await page.waitForFunction(
     () => typeof window.gpmdsStatus === 'function' && JSON.parse(window.gpmdsStatus()).frames > 2,
     null,
@@ -200,7 +202,7 @@ for (const [name, win] of Object.entries(WINDOWS)) {
     const combo = `${name}@${scale}`;
     if (SKIP.has(combo)) continue;
     test(`${name} ${win.width}x${win.height} at device scale ${scale}`, async (t) => {
-      const dev = await openDevice(win, scale);
+      const dev = await openDevice(win, scale, LIGHT.has(combo));
       try {
         const s = await dev.status();
         const [cx0, cy0, cx1, cy1] = s.canvas;
