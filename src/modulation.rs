@@ -549,10 +549,18 @@ mod tests {
             assert!(close3(rf, scale3(xdot, 1.0 / norm3(xdot)), 1e-12), "{rf:?}");
             assert_relative_eq!(t.kappa, 1.0, epsilon = 1e-14);
         }
-        // Deterministic axis for an exact antiparallel pair.
+        // An exact antiparallel pair: a half turn about an axis perpendicular to f that maps f onto
+        // xdot (the axis is a documented choice: z for f along x).
         let t = theta_3d([1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], 1e-9).unwrap();
-        assert_eq!(t, theta_3d([1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], 1e-9).unwrap());
         assert_eq!(t.r, [0.0, 0.0, PI]);
+        let s = std::f64::consts::FRAC_1_SQRT_2;
+        for f in [[0.0, 1.0, 0.0], [s, s, 0.0], [0.0, 0.0, 2.0], [0.3, -0.4, 1.2]] {
+            let xdot = scale3(f, -1.5);
+            let t = theta_3d(f, xdot, 1e-9).unwrap();
+            assert_relative_eq!(norm3(t.r), PI, epsilon = 1e-12);
+            assert!(dot3(t.r, f).abs() < 1e-12 * norm3(f), "axis {:?} not perpendicular to {f:?}", t.r);
+            assert!(close3(apply_3d(t, f), xdot, 1e-12), "{f:?} -> {:?}", apply_3d(t, f));
+        }
     }
 
     #[test]

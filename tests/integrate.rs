@@ -181,4 +181,11 @@ fn rollout_into_reuses_buffers_and_matches_rollout() {
     rollout_into(&sys, &[2.0, 2.0], &p, &mut buf).unwrap();
     rollout_into(&sys, &[1.0, -1.5], &p, &mut buf).unwrap();
     assert_eq!(buf, rollout(&sys, &[1.0, -1.5], &p).unwrap());
+    // Against an independent oracle: a linear system's rollout follows x(t) = e^{-t} x0.
+    let lin = LinearDynamics::planar(1.0, 0.0, [0.0, 0.0]).unwrap();
+    rollout_into(&lin, &[0.8, -0.6], &p, &mut buf).unwrap();
+    for (x, &t) in buf.points().chunks_exact(2).zip(buf.times()) {
+        let e = (-t).exp();
+        assert!((x[0] - 0.8 * e).abs() < 1e-4 && (x[1] + 0.6 * e).abs() < 1e-4, "x({t}) = {x:?}");
+    }
 }

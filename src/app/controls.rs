@@ -29,7 +29,11 @@ impl BaseKind {
 }
 
 /// Slider values for the original dynamics (unchecked: [`BaseSettings::build`] validates them).
-#[derive(Debug, Clone, Copy, PartialEq)]
+///
+/// Equality is of the system they describe, floats compared bit for bit: the rate and swirl of a
+/// preset (unused) do not count, and a NaN equals itself, so an absurd value cannot make the panel
+/// report a change every frame (which would re-apply the base, and end the stroke, every frame).
+#[derive(Debug, Clone, Copy)]
 pub struct BaseSettings {
     /// Family.
     pub kind: BaseKind,
@@ -39,6 +43,21 @@ pub struct BaseSettings {
     pub swirl_deg: f64,
     /// The attractor x*.
     pub attractor: [f64; 2],
+}
+
+impl PartialEq for BaseSettings {
+    fn eq(&self, other: &Self) -> bool {
+        let linear_same = || same_bits(self.rate, other.rate) && same_bits(self.swirl_deg, other.swirl_deg);
+        self.kind == other.kind
+            && same_bits(self.attractor[0], other.attractor[0])
+            && same_bits(self.attractor[1], other.attractor[1])
+            && (self.kind != BaseKind::Linear || linear_same())
+    }
+}
+
+/// Float equality for change detection: bit for bit (NaN equals itself, -0 differs from 0).
+fn same_bits(a: f64, b: f64) -> bool {
+    a.to_bits() == b.to_bits()
 }
 
 impl Default for BaseSettings {
@@ -104,8 +123,9 @@ impl Default for DisplaySettings {
     }
 }
 
-/// Slider values for the model (unchecked; the core validates them).
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Slider values for the model (unchecked; the core validates them). Equality compares floats bit
+/// for bit, as for [`BaseSettings`].
+#[derive(Debug, Clone, Copy)]
 pub struct ModelSliders {
     /// GP length scale l.
     pub length_scale: f64,
@@ -135,6 +155,25 @@ pub struct ModelSliders {
     pub blend_inner: f64,
     /// Outer blend radius (full modulation outside).
     pub blend_outer: f64,
+}
+
+impl PartialEq for ModelSliders {
+    fn eq(&self, o: &Self) -> bool {
+        let floats = [
+            (self.length_scale, o.length_scale),
+            (self.signal_std, o.signal_std),
+            (self.noise_std, o.noise_std),
+            (self.j1, o.j1),
+            (self.j2_deg, o.j2_deg),
+            (self.speed_floor, o.speed_floor),
+            (self.blend_inner, o.blend_inner),
+            (self.blend_outer, o.blend_outer),
+        ];
+        floats.iter().all(|&(a, b)| same_bits(a, b))
+            && (self.j1_on, self.j2_on, self.direction_only, self.budget_on)
+                == (o.j1_on, o.j2_on, o.direction_only, o.budget_on)
+            && (self.max_points, self.prune) == (o.max_points, o.prune)
+    }
 }
 
 impl Default for ModelSliders {
@@ -525,5 +564,21 @@ mod tests {
         assert!(base.build().is_err());
         base.kind = BaseKind::Preset(Preset::Bend);
         assert!(base.build().is_ok());
+    }
+
+    #[test]
+    fn change_detection_ignores_unused_values_and_sees_nan_as_itself() {
+        let a =
+            BaseSettings { kind: BaseKind::Preset(Preset::Bend), rate: f64::NAN, ..BaseSettings::default() };
+        assert_eq!(a, a, "a NaN rate must not look like a change every frame");
+        assert_eq!(a, BaseSettings { rate: 2.0, swirl_deg: 10.0, ..a }, "a preset ignores rate and swirl");
+        let lin = BaseSettings::default();
+        assert_ne!(lin, BaseSettings { rate: 2.0, ..lin });
+        assert_ne!(lin, BaseSettings { attractor: [0.1, 0.0], ..lin });
+        assert_eq!(BaseSettings { swirl_deg: f64::NAN, ..lin }, BaseSettings { swirl_deg: f64::NAN, ..lin });
+        let m = ModelSliders { j1: f64::NAN, ..ModelSliders::default() };
+        assert_eq!(m, m);
+        assert_ne!(m, ModelSliders::default());
+        assert_ne!(ModelSliders::default(), ModelSliders { budget_on: true, ..ModelSliders::default() });
     }
 }

@@ -160,10 +160,17 @@ mod tests {
     }
 
     #[test]
-    fn laps_are_non_negative_and_consecutive() {
+    fn laps_measure_consecutive_intervals_that_add_up() {
+        let t0 = clock::now_ms();
         let mut lap = Lap::start();
+        std::thread::sleep(std::time::Duration::from_millis(6));
         let a = lap.split();
+        std::thread::sleep(std::time::Duration::from_millis(3));
         let b = lap.split();
-        assert!(a >= 0.0 && b >= 0.0);
+        let total = (clock::now_ms() - t0) as f32;
+        // A sleep lasts at least its duration; the two splits cover disjoint parts of the total.
+        assert!(a >= 6.0 && b >= 3.0, "splits {a} and {b} ms");
+        assert!(a + b <= total + 1e-3, "splits {a} + {b} ms within the {total} ms elapsed");
+        assert!(b < a + 3.0 + (total - 9.0), "the second split restarted at the first ({a}, {b}, {total})");
     }
 }

@@ -678,7 +678,7 @@ impl GpmdsApp {
         self.apply(changes);
         self.data_frame(&ctx, data_action, session_action);
         self.step_fit();
-        self.step_params_change();
+        self.step_params_change(false);
         self.step_replay();
         self.keyboard(ui);
         // No fill: the canvas background is the clear colour (see `clear_color`), which saves the
@@ -866,6 +866,8 @@ impl GpmdsApp {
     }
 
     fn begin_stroke(&mut self) {
+        // Pending model changes land first: a stroke must be judged by the model it is drawn on.
+        self.step_params_change(true);
         self.settle_replay();
         self.current = Some(CapturedStroke::default());
         if let Err(e) = self.session.begin_stroke() {
@@ -1047,10 +1049,11 @@ impl GpmdsApp {
         }
     }
 
-    /// One frame's share of the exact refactor, applied when complete. A stroke or any other change
-    /// of the model meanwhile finishes it at once (blocking, as the slider did before).
-    fn step_params_change(&mut self) {
-        let hurry = self.session.stroke_active();
+    /// One frame's share of the exact refactor, applied when complete; all of it if `hurry` (a stroke
+    /// begins). A stroke or any other change of the model meanwhile finishes it at once (blocking, as
+    /// the slider did before).
+    fn step_params_change(&mut self, hurry: bool) {
+        let hurry = hurry || self.session.stroke_active();
         let result = match self.live_params.step(self.session.model().revision(), hurry) {
             ParamsStep::Pending => return,
             ParamsStep::Failed(e) => Err(e),

@@ -15,8 +15,8 @@ import { serveDir } from './lib/server.mjs';
 const ROOT = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
 const DIST = path.join(ROOT, 'dist');
 const ARTIFACTS = path.join(ROOT, 'test-artifacts');
-// The side panel is 270 points wide; everything right of it is the canvas.
-const CANVAS = { left: 280, top: 10, right: VIEWPORT.width - 10, bottom: VIEWPORT.height - 10 };
+// The side panel is 290 points wide (src/app/layout.rs: PANEL_WIDTH); right of it is the canvas.
+const CANVAS = { left: 300, top: 10, right: VIEWPORT.width - 10, bottom: VIEWPORT.height - 10 };
 
 let server, context, page, profile;
 const consoleErrors = [];
@@ -240,7 +240,13 @@ test('?bench=draw replays a drawing session and reports frame-time percentiles',
   await bench.close();
   assert.ok(s.bench.frames >= 200, `only ${s.bench.frames} measured frames`);
   for (const k of ['p50', 'p95', 'max']) assert.equal(typeof s.bench[k], 'number', `${k} missing`);
-  assert.ok(s.bench.p50 <= s.bench.p95 && s.bench.p95 <= s.bench.max);
+  // The percentiles are the nearest-rank ones of the frames reported in the timeline (recomputed here).
+  const cpu = s.bench.timeline.map(([, ms]) => ms).sort((a, b) => a - b);
+  assert.equal(cpu.length, s.bench.frames, 'one timeline entry per measured frame');
+  const rank = (q) => cpu[Math.min(cpu.length, Math.max(1, Math.ceil(q * cpu.length))) - 1];
+  for (const [k, q] of [['p50', 0.5], ['p95', 0.95], ['max', 1]]) {
+    assert.ok(Math.abs(s.bench[k] - rank(q)) < 1e-3, `${k} ${s.bench[k]} vs ${rank(q)} from the timeline`);
+  }
   const parts = s.bench.parts;
   assert.ok(parts.slowest_frames >= 1 && parts.p50.update > 0, `no frame parts: ${JSON.stringify(parts)}`);
   assert.ok(parts.slowest.update <= parts.slowest_cpu, 'the update is part of the frame CPU time');
