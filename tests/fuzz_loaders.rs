@@ -17,22 +17,19 @@ use gpmds::lasa::parse_lasa;
 use gpmds::model::ModelSettings;
 use gpmds::session::Session;
 use gpmds::share;
-use support::{COMPRESSED, PLAIN, encode_mat, synthetic_lasa};
+use support::{COMPRESSED, PLAIN, XorShift, encode_mat, synthetic_lasa};
 
 const TOKENS: [&[u8]; 12] =
     [b"NaN", b"1e309", b"-", b"{", b"}", b"[", b"]", b"\"", b",", b"\n", b"\0\0\0\x0e", b"0,inf,1,2\n"];
 
-struct Mutator(u64);
+struct Mutator(XorShift);
 
 impl Mutator {
     fn next(&mut self) -> u64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        self.0
+        self.0.next()
     }
     fn below(&mut self, n: usize) -> usize {
-        (self.next() % n.max(1) as u64) as usize
+        self.0.below(n as u64) as usize
     }
 
     /// One to four edits of `base`.
@@ -69,7 +66,7 @@ impl Mutator {
 /// Feeds `cases` mutations of each base to `load`; returns (accepted, rejected). Panics are caught,
 /// saved and fail the run.
 fn run(label: &str, bases: &[Vec<u8>], cases: u64, load: impl Fn(&[u8]) -> bool) -> (u64, u64) {
-    let mut m = Mutator(0x9E37_79B9_7F4A_7C15 ^ label.len() as u64);
+    let mut m = Mutator(XorShift(0x9E37_79B9_7F4A_7C15 ^ label.len() as u64));
     let (mut ok, mut err) = (0, 0);
     let started = std::time::Instant::now();
     for i in 0..cases {

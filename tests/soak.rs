@@ -16,25 +16,12 @@ use egui_kittest::kittest::Queryable as _;
 use gpmds::app::GpmdsApp;
 use gpmds::session::{Operation, Session};
 
-/// A seeded xorshift generator (no dependency; reproducible across platforms).
-struct Rng(u64);
+mod support;
+use support::XorShift;
 
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        self.0
-    }
-    fn unit(&mut self) -> f64 {
-        (self.next() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn below(&mut self, n: u64) -> u64 {
-        self.next() % n
-    }
-    fn pick<'a, T>(&mut self, items: &'a [T]) -> &'a T {
-        &items[self.below(items.len() as u64) as usize]
-    }
+/// One of `items`, uniformly.
+fn pick<'a, T>(rng: &mut XorShift, items: &'a [T]) -> &'a T {
+    &items[rng.below(items.len() as u64) as usize]
 }
 
 /// Display layers that only cost frame time here (they are tested in tests/ui.rs and the e2e tests):
@@ -46,14 +33,14 @@ fn env(name: &str, default: u64) -> u64 {
 }
 
 /// A point on the canvas (right of the side panel).
-fn canvas_point(rng: &mut Rng, h: &Harness<'_, GpmdsApp>) -> Pos2 {
+fn canvas_point(rng: &mut XorShift, h: &Harness<'_, GpmdsApp>) -> Pos2 {
     let r =
         h.state().canvas_rect().unwrap_or(egui::Rect::from_min_max(pos2(300.0, 10.0), pos2(1190.0, 790.0)));
     pos2(r.left() + rng.unit() as f32 * r.width(), r.top() + rng.unit() as f32 * r.height())
 }
 
 /// Values a slider can be set to, the absurd ones included.
-fn slider_value(rng: &mut Rng, typical: (f64, f64)) -> f64 {
+fn slider_value(rng: &mut XorShift, typical: (f64, f64)) -> f64 {
     match rng.below(10) {
         0 => f64::NAN,
         1 => -1.0,
@@ -70,7 +57,7 @@ fn key(h: &Harness<'_, GpmdsApp>, key: Key, modifiers: Modifiers) {
 }
 
 /// A file dropped on the app: garbage, a truncated or valid session, a valid or broken CSV.
-fn file(rng: &mut Rng, session_json: &str) -> (&'static str, Vec<u8>) {
+fn file(rng: &mut XorShift, session_json: &str) -> (&'static str, Vec<u8>) {
     match rng.below(5) {
         0 => ("noise.mat", (0..rng.below(400)).map(|_| rng.next() as u8).collect()),
         1 => {
@@ -132,7 +119,7 @@ fn check_strokes(h: &Harness<'_, GpmdsApp>, event: u64, seed: u64) {
 fn ten_thousand_random_ui_events_keep_model_history_and_screen_in_agreement() {
     let events = env("GPMDS_SOAK_EVENTS", 10_000);
     let seed = env("GPMDS_SOAK_SEED", 1).max(1);
-    let mut rng = Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1);
+    let mut rng = XorShift(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1);
     let mut h = Harness::builder().with_size(vec2(1200.0, 800.0)).build_ui_state(
         |ui, app: &mut GpmdsApp| app.show(ui, None),
         GpmdsApp::new().with_layers_off(LAYERS_OFF),
@@ -205,15 +192,18 @@ fn ten_thousand_random_ui_events_keep_model_history_and_screen_in_agreement() {
             // Keys: undo, redo, delete, help.
             35..=49 => {
                 counts[2] += 1;
-                let (k, m) = *rng.pick(&[
-                    (Key::Z, Modifiers::COMMAND),
-                    (Key::Z, Modifiers::COMMAND | Modifiers::SHIFT),
-                    (Key::Delete, Modifiers::NONE),
-                    (Key::Backspace, Modifiers::NONE),
-                    (Key::Questionmark, Modifiers::NONE),
-                    (Key::Escape, Modifiers::NONE),
-                    (Key::F1, Modifiers::NONE),
-                ]);
+                let (k, m) = *pick(
+                    &mut rng,
+                    &[
+                        (Key::Z, Modifiers::COMMAND),
+                        (Key::Z, Modifiers::COMMAND | Modifiers::SHIFT),
+                        (Key::Delete, Modifiers::NONE),
+                        (Key::Backspace, Modifiers::NONE),
+                        (Key::Questionmark, Modifiers::NONE),
+                        (Key::Escape, Modifiers::NONE),
+                        (Key::F1, Modifiers::NONE),
+                    ],
+                );
                 key(&h, k, m);
             }
             // GP and selection sliders, valid or not.

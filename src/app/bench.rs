@@ -107,6 +107,8 @@ pub struct Bench {
     draw_frame: usize,
     /// CPU time of each warm-up frame.
     warm_cpu: Vec<f32>,
+    /// CPU time of each frame after the last change until it lands (slider and rejudge benches).
+    settle_cpu: Vec<f32>,
     /// This frame fed a sample of the measured stroke (its parts are recorded).
     measuring: bool,
     reflect: FrameTimes,
@@ -132,6 +134,7 @@ impl Default for Bench {
             fill_strokes: 0,
             draw_frame: 0,
             warm_cpu: Vec::with_capacity(DRAW_FRAMES + 8),
+            settle_cpu: Vec::new(),
             measuring: false,
             reflect: FrameTimes::with_capacity(4096),
             parts: Vec::with_capacity(DRAW_FRAMES + 8),
@@ -265,7 +268,7 @@ impl Bench {
             }
             "settle" => {
                 if let Some(ms) = cpu_ms {
-                    self.warm_cpu.push(ms);
+                    self.settle_cpu.push(ms);
                 }
                 self.draw_frame += 1;
                 if self.draw_frame > 1 && !self.busy || self.draw_frame > MAX_SETTLE_FRAMES {
@@ -317,7 +320,7 @@ impl Bench {
 
     fn finish(&mut self) {
         if self.kind == BenchKind::Rejudge {
-            self.cpu = std::mem::take(&mut self.warm_cpu);
+            self.cpu = std::mem::take(&mut self.settle_cpu);
         }
         let frames: Vec<_> = self.parts.iter().copied().zip(self.cpu.iter().copied()).collect();
         self.report.parts = PartsSummary::of(&frames);
@@ -347,8 +350,8 @@ impl Bench {
             return;
         }
         if self.kind == BenchKind::Slider {
-            r.settle_frames = self.warm_cpu.len();
-            r.settle_max = percentile(&self.warm_cpu, 1.0);
+            r.settle_frames = self.settle_cpu.len();
+            r.settle_max = percentile(&self.settle_cpu, 1.0);
             log::info!(
                 "gpmds bench=slider: {} slider frames with M ~ {}: frame CPU p50 {:?} ms, p95 {:?} ms, \
                  max {:?} ms; then {} frames (max {:?} ms) until the exact model",

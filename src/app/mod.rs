@@ -910,40 +910,8 @@ impl GpmdsApp {
     }
 
     fn apply(&mut self, changes: Changes) {
-        if changes.base && self.controls.base != self.applied_base && self.replays_live() {
-            // A slider being dragged replaces its own replay; any other one finishes first.
-            if matches!(self.replay.as_ref().map(RunningReplay::after), Some(After::Base(_))) {
-                self.replay = None;
-            }
-            self.settle_replay();
-            let started = self.controls.base.build().and_then(|b| {
-                let preview = self.session.model().preview_base(b.clone())?;
-                Ok((self.session.begin_set_base(b)?, preview))
-            });
-            match started {
-                Ok((replay, preview)) => {
-                    let running = RunningReplay::new(replay, After::Base(self.controls.base));
-                    self.replay = Some(running.with_preview(preview));
-                    self.epoch += 1;
-                    self.last_error = None;
-                }
-                Err(e) => {
-                    self.last_error = Some(format!("original dynamics not changed: {e}"));
-                    self.controls.base = self.applied_base;
-                }
-            }
-        } else if changes.base && self.controls.base != self.applied_base {
-            match self.controls.base.build().and_then(|b| self.session.set_base(b)) {
-                Ok(()) => {
-                    self.applied_base = self.controls.base;
-                    self.epoch += 1;
-                    self.last_error = None;
-                }
-                Err(e) => {
-                    self.last_error = Some(format!("original dynamics not changed: {e}"));
-                    self.controls.base = self.applied_base;
-                }
-            }
+        if changes.base && self.controls.base != self.applied_base {
+            self.apply_base();
         }
         if changes.model || changes.reselect {
             self.apply_model(changes.reselect);
@@ -971,6 +939,51 @@ impl GpmdsApp {
             self.picture = picture::PictureJob::Requested;
         }
         self.needs_fit |= changes.fit_view;
+    }
+
+    /// Switches the original dynamics to the sliders': a replay spread over frames (drawing the current
+    /// corrections over the new base meanwhile) for a large model, at once otherwise.
+    fn apply_base(&mut self) {
+        let live = self.replays_live();
+        if live {
+            self.replace_or_settle_replay(|a| matches!(a, After::Base(_)));
+        }
+        let result = self.controls.base.build().and_then(|b| {
+            if !live {
+                return self.session.set_base(b).map(|()| None);
+            }
+            let preview = self.session.model().preview_base(b.clone())?;
+            let replay = RunningReplay::new(self.session.begin_set_base(b)?, After::Base(self.controls.base));
+            Ok(Some(replay.with_preview(preview)))
+        });
+        match result {
+            Ok(replay) => {
+                match replay {
+                    Some(running) => self.replay = Some(running),
+                    None => self.applied_base = self.controls.base,
+                }
+                self.epoch += 1;
+                self.last_error = None;
+            }
+            Err(e) => {
+                self.last_error = Some(format!("original dynamics not changed: {e}"));
+                self.controls.base = self.applied_base;
+            }
+        }
+    }
+
+    /// A slider being dragged replaces its own running replay (`same`); any other one finishes first.
+    fn replace_or_settle_replay(&mut self, same: fn(After) -> bool) {
+        if self.replay.as_ref().is_some_and(|r| same(r.after())) {
+            self.replay = None;
+        }
+        self.settle_replay();
+    }
+
+    /// Shows why `settings` were refused and puts the sliders back to the model's.
+    fn settings_refused(&mut self, e: crate::Error) {
+        self.last_error = Some(format!("settings not applied: {e}"));
+        self.controls.model = ModelSliders::from_settings(self.session.model().settings());
     }
 
     /// Applies the model sliders now (as the panel does when they change); an invalid combination
@@ -1002,19 +1015,13 @@ impl GpmdsApp {
         }
         self.live_params.cancel();
         if reselect && self.replays_live() {
-            if matches!(self.replay.as_ref().map(RunningReplay::after), Some(After::Rejudge)) {
-                self.replay = None;
-            }
-            self.settle_replay();
+            self.replace_or_settle_replay(|a| a == After::Rejudge);
             match self.session.begin_rejudge(settings) {
                 Ok(replay) => {
                     self.replay = Some(RunningReplay::new(replay, After::Rejudge));
                     self.last_error = None;
                 }
-                Err(e) => {
-                    self.last_error = Some(format!("settings not applied: {e}"));
-                    self.controls.model = ModelSliders::from_settings(self.session.model().settings());
-                }
+                Err(e) => self.settings_refused(e),
             }
             return;
         }
@@ -1024,10 +1031,7 @@ impl GpmdsApp {
                 self.epoch += 1;
                 self.last_error = None;
             }
-            Err(e) => {
-                self.last_error = Some(format!("settings not applied: {e}"));
-                self.controls.model = ModelSliders::from_settings(self.session.model().settings());
-            }
+            Err(e) => self.settings_refused(e),
         }
     }
 
@@ -1042,10 +1046,7 @@ impl GpmdsApp {
         self.epoch += 1;
         match started {
             Ok(()) => self.last_error = None,
-            Err(e) => {
-                self.last_error = Some(format!("settings not applied: {e}"));
-                self.controls.model = ModelSliders::from_settings(self.session.model().settings());
-            }
+            Err(e) => self.settings_refused(e),
         }
     }
 
@@ -1073,8 +1074,7 @@ impl GpmdsApp {
         };
         self.epoch += 1;
         if let Err(e) = result {
-            self.last_error = Some(format!("settings not applied: {e}"));
-            self.controls.model = ModelSliders::from_settings(self.session.model().settings());
+            self.settings_refused(e);
         }
     }
 

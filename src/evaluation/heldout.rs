@@ -14,12 +14,13 @@
 //! fewer reproductions reach fairly than with SEDS alone.
 
 use super::{
-    BaseChoice, CheckedEvalParams, EvalParams, Evaluation, ReachStats, assess, dtwd, fit_base, reproduce,
-    train_gpmds,
+    BaseChoice, CheckedEvalParams, EvalParams, Evaluation, ReachStats, Trained, assess, dtwd, fit_base,
+    reproduce, train_gpmds,
 };
-use crate::dynamics::Dynamics;
+use crate::dynamics::{BaseDynamics, Dynamics};
 use crate::error::{Error, Result};
 use crate::recorded::Demonstration2;
+use crate::scaling::Scaled;
 use crate::seds::SedsParams;
 
 /// Relative tolerance of the "others stay" test: GP-MDS's DTWD `<= OTHERS_FACTOR * seds + OTHERS_SLACK`.
@@ -129,14 +130,7 @@ pub fn held_out_run(
             got: demos.len(),
         });
     }
-    let Some(held) = demos.get(k) else {
-        return Err(Error::IndexOutOfBounds { index: k, len: demos.len() });
-    };
-    let params = EvalParams { base: BaseChoice::Seds(seds.clone()), ..params.get().clone() }.check()?;
-    let others: Vec<Demonstration2> =
-        demos.iter().enumerate().filter(|&(j, _)| j != k).map(|(_, d)| d.clone()).collect();
-    let base = fit_base(&others, attractor, &params)?;
-    let trained = train_gpmds(&base, std::slice::from_ref(held), &params)?;
+    let (params, base, trained) = held_out_systems(demos, attractor, params, seds, k)?;
     let fair = params.get().fair_factor;
     let score = |field: &dyn Dynamics| -> Result<(f64, f64, ReachStats)> {
         let (mut held_out, mut others, mut reach) = (0.0, 0.0, ReachStats::default());
@@ -177,16 +171,30 @@ pub fn held_out_evaluation(
     seds: &SedsParams,
     k: usize,
 ) -> Result<Evaluation> {
+    let no_displaced = EvalParams { displaced: None, ..params.get().clone() }.check()?;
+    let (params, base, trained) = held_out_systems(demos, attractor, &no_displaced, seds, k)?;
+    assess(base, trained, demos, &params)
+}
+
+/// Steps 1 and 2 of the module docs for held-out demonstration `k`: the settings with `seds` as the
+/// base, SEDS fitted on the others and GP-MDS trained over it on demonstration `k`. Errors: `k`
+/// out of range, and those of the steps.
+fn held_out_systems(
+    demos: &[Demonstration2],
+    attractor: [f64; 2],
+    params: &CheckedEvalParams,
+    seds: &SedsParams,
+    k: usize,
+) -> Result<(CheckedEvalParams, Scaled<BaseDynamics>, Trained)> {
     let Some(held) = demos.get(k) else {
         return Err(Error::IndexOutOfBounds { index: k, len: demos.len() });
     };
-    let params = EvalParams { base: BaseChoice::Seds(seds.clone()), displaced: None, ..params.get().clone() }
-        .check()?;
+    let params = EvalParams { base: BaseChoice::Seds(seds.clone()), ..params.get().clone() }.check()?;
     let others: Vec<Demonstration2> =
         demos.iter().enumerate().filter(|&(j, _)| j != k).map(|(_, d)| d.clone()).collect();
     let base = fit_base(&others, attractor, &params)?;
     let trained = train_gpmds(&base, std::slice::from_ref(held), &params)?;
-    assess(base, trained, demos, &params)
+    Ok((params, base, trained))
 }
 
 /// [`held_out_run`] for every `k` in `which` (all demonstrations if `None`), summarised. Cost: one run

@@ -8,7 +8,7 @@ import fs from 'node:fs/promises';
 import os from 'node:os';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
-import { decodePng } from './lib/png.mjs';
+import { decodePng, distinctColours } from './lib/png.mjs';
 import { runBench } from './lib/bench.mjs';
 import { launchHeadless } from './lib/browser.mjs';
 import { serveDir } from './lib/server.mjs';
@@ -35,18 +35,6 @@ after(async () => {
   if (profile) await fs.rm(profile, { recursive: true, force: true });
 });
 
-/** Distinct colours in a coarse sample of the screenshot (a blank canvas has one or two). */
-function colours(png) {
-  const seen = new Set();
-  for (let y = 0; y < png.height; y += 7) {
-    for (let x = 0; x < png.width; x += 7) {
-      const i = (y * png.width + x) * 4;
-      seen.add((png.rgba[i] >> 4) * 256 + (png.rgba[i + 1] >> 4) * 16 + (png.rgba[i + 2] >> 4));
-    }
-  }
-  return seen.size;
-}
-
 for (const kind of ['slider', 'rejudge']) {
   test(`?bench=${kind} at M ~ 1000 completes with the exact model in place and no errors`, async () => {
     const page = await context.newPage();
@@ -71,7 +59,7 @@ for (const kind of ['slider', 'rejudge']) {
       assert.ok(s.bench.frames > 1, 'the replay was spread over frames');
     }
     const shot = decodePng(await page.screenshot({ path: path.join(ARTIFACTS, `bench-${kind}.png`) }));
-    assert.ok(colours(shot) > 20, 'the canvas shows the field');
+    assert.ok(distinctColours(shot) > 20, 'the canvas shows the field');
     assert.deepEqual(errors, []);
     await page.close();
   });

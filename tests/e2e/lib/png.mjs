@@ -75,3 +75,15 @@ export function pixel(img, x, y) {
 export function colourDistance(p, q) {
   return Math.max(Math.abs(p[0] - q[0]), Math.abs(p[1] - q[1]), Math.abs(p[2] - q[2]));
 }
+
+/** Distinct colours (4 bits a channel) in a sample of every `step`-th pixel: a blank canvas has one or two. */
+export function distinctColours(img, step = 7) {
+  const seen = new Set();
+  for (let y = 0; y < img.height; y += step) {
+    for (let x = 0; x < img.width; x += step) {
+      const [r, g, b] = pixel(img, x, y);
+      seen.add((r >> 4) * 256 + (g >> 4) * 16 + (b >> 4));
+    }
+  }
+  return seen.size;
+}
