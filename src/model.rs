@@ -14,7 +14,9 @@ use crate::guards::GuardParams;
 use crate::modulation::Modulation;
 use crate::selection::{Decision, Reason, SelectionParams};
 
+mod funnel;
 mod params_job;
+pub use funnel::FunnelParams;
 pub use params_job::GpParamsJob;
 
 /// Largest theta length (3-D: axis-angle + kappa).
@@ -149,6 +151,10 @@ pub struct ModelSettings {
     /// over the linear base on LASA and on crossing strokes, but hurts over SEDS; EVALUATION.md).
     #[serde(default)]
     pub conflicts: Option<ConflictParams>,
+    /// Optional funnel: virtual samples beside each demonstrated one that make demonstrations attract
+    /// their neighbourhood ([`FunnelParams`]). Sessions saved before it existed load without it.
+    #[serde(default)]
+    pub funnel: Option<FunnelParams>,
 }
 
 /// The default [`ModelSettings::rest_ratio`] (sessions saved before it existed load with it).
@@ -170,6 +176,7 @@ impl Default for ModelSettings {
             rest_ratio: DEFAULT_REST_RATIO,
             branch: AngleBranch::LocalTargets,
             conflicts: None,
+            funnel: None,
         }
     }
 }
@@ -218,6 +225,9 @@ impl ModelSettings {
                 value: c.radius,
                 allowed: "radius in (0, 5], min_angle in [0, pi]",
             });
+        }
+        if let Some(f) = self.funnel {
+            f.check()?;
         }
         if !(0.0..1.0).contains(&self.rest_ratio) {
             return Err(Error::OutOfRange {
@@ -421,29 +431,89 @@ impl GpMds {
         if self.settings.selection.direction_only {
             target[n - 1] = 0.0;
         }
-        let mut predicted = [0.0; MAX_THETA];
-        self.raw_theta(x, &mut predicted[..n])?;
-        self.choose_branch(x, &mut target[..n], &predicted[..n])?;
-        let j1 = (target[n - 1] - predicted[n - 1]).abs() / (1.0 + target[n - 1]);
-        let j2 = self.modulation.rotation_distance(&target[..n], &predicted[..n])?;
+        let (j1, j2) = self.judge_errors(x, &mut target[..n])?;
         if self.is_outlier(&target) {
-            return Ok(Decision { accepted: false, j1, j2, reason: Reason::Outlier, pruned: None });
+            return Ok(Decision {
+                accepted: false,
+                j1,
+                j2,
+                reason: Reason::Outlier,
+                pruned: None,
+                funnel: 0,
+            });
         }
         self.remember(target);
         let reason =
             if self.gp.is_empty() { Reason::FirstPoint } else { self.settings.selection.judge(j1, j2) };
-        if !reason.accepts() {
-            return Ok(Decision { accepted: false, j1, j2, reason, pruned: None });
+        let mut decision = Decision { accepted: false, j1, j2, reason, pruned: None, funnel: 0 };
+        if reason.accepts() {
+            decision.pruned = match self.conflicting_point(x, &target[..n])? {
+                Some(i) => {
+                    self.remove_point(i)?;
+                    Some(i)
+                }
+                None => self.make_room(x)?,
+            };
+            self.push_trained(x, &target[..n])?;
+            decision.accepted = true;
         }
-        let pruned = match self.conflicting_point(x, &target[..n])? {
-            Some(i) => {
-                self.remove_point(i)?;
-                Some(i)
+        decision.funnel = self.offer_funnel(x, xdot)?;
+        Ok(decision)
+    }
+
+    /// Moves `target` to its branch ([`ModelSettings::branch`]) and returns its errors `(J1, J2)` against
+    /// the GP mean at `x`. O(neighbours).
+    fn judge_errors(&self, x: &[f64], target: &mut [f64]) -> Result<(f64, f64)> {
+        let n = target.len();
+        let mut predicted = [0.0; MAX_THETA];
+        self.raw_theta(x, &mut predicted[..n])?;
+        self.choose_branch(x, target, &predicted[..n])?;
+        let j1 = (target[n - 1] - predicted[n - 1]).abs() / (1.0 + target[n - 1]);
+        let j2 = self.modulation.rotation_distance(target, &predicted[..n])?;
+        Ok((j1, j2))
+    }
+
+    /// Offers the funnel's virtual samples beside `(x, xdot)` ([`ModelSettings::funnel`]); returns how
+    /// many entered the GP (appended after the sample's own row, if any). O(M D) for the skip test, plus
+    /// O(M^2) per row added.
+    fn offer_funnel(&mut self, x: &[f64], xdot: &[f64]) -> Result<u8> {
+        let Some(params) = self.settings.funnel else { return Ok(0) };
+        let d = params.offset * self.settings.gp.length_scale;
+        let mut candidates = [funnel::Candidate { x: [0.0; 3], xdot: [0.0; 3] }; funnel::MAX_CANDIDATES];
+        let count = funnel::candidates(x, xdot, d, params.angle, self.settings.min_speed, &mut candidates);
+        let (dim, n) = (self.base.dim(), self.modulation.theta_len());
+        let mut added = 0;
+        for c in &candidates[..count] {
+            let (y, w) = (&c.x[..dim], &c.xdot[..dim]);
+            let full = self.settings.budget.is_some_and(|b| self.gp.len() >= b.max_points);
+            if full
+                || self.distance_to_attractor(y) <= self.settings.guards.blend_inner
+                || self.near_other_stroke(y, d)
+            {
+                continue;
             }
-            None => self.make_room(x)?,
-        };
-        self.push_trained(x, &target[..n])?;
-        Ok(Decision { accepted: true, j1, j2, reason, pruned })
+            let f = self.base.velocity(y);
+            let mut target = [0.0; MAX_THETA];
+            if self.modulation.theta_from_pair(&f, w, self.settings.min_speed, &mut target[..n]).is_err() {
+                continue;
+            }
+            if self.settings.selection.direction_only {
+                target[n - 1] = 0.0;
+            }
+            let (j1, j2) = self.judge_errors(y, &mut target[..n])?;
+            if self.settings.selection.judge(j1, j2).accepts() {
+                self.push_trained(y, &target[..n])?;
+                added += 1;
+            }
+        }
+        Ok(added)
+    }
+
+    /// Whether a training point of another stroke lies within `d` of `y`. O(M D).
+    fn near_other_stroke(&self, y: &[f64], d: f64) -> bool {
+        let d2 = d * d;
+        (0..self.gp.len())
+            .any(|i| self.strokes[i] != self.stroke && crate::kernel::sq_dist(y, self.gp.input(i)) <= d2)
     }
 
     /// Moves `target`'s rotation to the representative [`ModelSettings::branch`] asks for; `predicted`
@@ -679,3 +749,6 @@ mod tests;
 
 #[cfg(test)]
 mod branch_tests;
+
+#[cfg(test)]
+mod funnel_tests;

@@ -18,6 +18,10 @@
 //! nothing is lost for reproduction; speed-ups and slow-downs down to `rest_ratio` times the base speed
 //! are still learned. Set `rest_ratio = 0` to recover the seed's rule.
 //!
+//! **Funnel.** With [`crate::model::ModelSettings::funnel`] on, each sample that passes the rest test
+//! brings virtual samples beside it ([`crate::model::FunnelParams`]); each is judged by the same `J1`
+//! and `J2` against the model as it is then, and counted in [`Decision::funnel`].
+//!
 //! **Angle branch.** `J2` is a wrapped distance and cannot see which of the equal angles
 //! `phi + 2 k pi` a target holds; the model chooses it by [`crate::model::AngleBranch`] before judging.
 
@@ -134,11 +138,14 @@ pub struct Decision {
     /// Index of a training point removed, if any: a conflicting point of an earlier stroke replaced by
     /// this one, or the point the budget pruned.
     pub pruned: Option<usize>,
+    /// Rows the funnel ([`crate::model::FunnelParams`]) added with this sample, after its own row.
+    #[serde(default)]
+    pub funnel: u8,
 }
 
 impl Decision {
     pub(crate) fn rejected(reason: Reason) -> Self {
-        Self { accepted: false, j1: f64::NAN, j2: f64::NAN, reason, pruned: None }
+        Self { accepted: false, j1: f64::NAN, j2: f64::NAN, reason, pruned: None, funnel: 0 }
     }
 }
 

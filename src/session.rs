@@ -196,7 +196,7 @@ impl Session {
         if let Some(removed) = decision.pruned {
             self.forget_gp_index(removed);
         }
-        let gp_index = decision.accepted.then(|| self.model.len() - 1);
+        let gp_index = decision.accepted.then(|| self.model.len() - 1 - usize::from(decision.funnel));
         self.points.push(PointRecord { x: pair.x.clone(), xdot: pair.xdot.clone(), decision, gp_index });
     }
 

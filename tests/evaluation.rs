@@ -141,7 +141,10 @@ fn the_seds_base_is_fitted_to_the_same_samples_and_reshaped() {
     let demos = curled_demos();
     let seds =
         SedsParams { components: ComponentCount::Fixed(2), max_iterations: 60, ..SedsParams::default() };
-    let params = EvalParams { base: BaseChoice::Seds(seds), ..unit_params() }.check().unwrap();
+    // The seed's selection alone (the funnel adds rows on purpose: checked at the end).
+    let mut plain = unit_params();
+    plain.model.funnel = None;
+    let params = EvalParams { base: BaseChoice::Seds(seds.clone()), ..plain }.check().unwrap();
     let eval = evaluate(&demos, [0.0, 0.0], &params).unwrap();
     let BaseDynamics::Seds(model) = eval.base.inner() else { panic!("expected a SEDS base") };
     assert_eq!(model.components(), 2);
@@ -154,6 +157,10 @@ fn the_seds_base_is_fitted_to_the_same_samples_and_reshaped() {
     assert!(eval.trained.selected < linear.trained.selected);
     assert!(g.vrmse <= 1.05 * s.vrmse, "GP-MDS {} vs SEDS {}", g.vrmse, s.vrmse);
     assert!(g.all_reached(), "{g:?}");
+    let funnel = EvalParams { base: BaseChoice::Seds(seds), ..unit_params() }.check().unwrap();
+    let with_funnel = evaluate(&demos, [0.0, 0.0], &funnel).unwrap();
+    assert!(with_funnel.gpmds_scores.all_reached(), "{:?}", with_funnel.gpmds_scores);
+    assert!(with_funnel.gpmds_scores.dtwd <= 1.05 * s.dtwd, "{:?} vs SEDS {s:?}", with_funnel.gpmds_scores);
 }
 
 #[test]

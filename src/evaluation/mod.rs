@@ -46,7 +46,7 @@ use crate::error::{Error, Result};
 use crate::gp::GpParams;
 use crate::integrate::{Method, Outcome, RolloutParams, rollout};
 use crate::metrics::{dtw_distance, edot, swept_error_area, vrmse};
-use crate::model::{GpMds, ModelSettings};
+use crate::model::{FunnelParams, GpMds, ModelSettings};
 use crate::recorded::Demonstration2;
 use crate::scaling::Scaled;
 use crate::seds::{Seds, SedsParams, TrainingSet};
@@ -87,14 +87,16 @@ pub struct EvalParams {
 
 impl Default for EvalParams {
     /// The setting used for the LASA evaluation (see EVALUATION.md): linear base with rate 1.5,
-    /// [`ModelSettings::default`] except the length scale l = 0.2 (10 mm at `scale = 50`), every 5th
-    /// sample, reach radius 1, horizon and fair factor 3x the demonstration's duration, the
-    /// displaced-start protocol with [`DisplacedParams::default`].
+    /// [`ModelSettings::default`] except the length scale l = 0.2 (10 mm at `scale = 50`) and the
+    /// funnel on ([`FunnelParams::default`]), every 5th sample, reach radius 1, horizon and fair
+    /// factor 3x the demonstration's duration, the displaced-start protocol with
+    /// [`DisplacedParams::default`].
     fn default() -> Self {
         let defaults = ModelSettings::default();
+        let gp = GpParams { length_scale: 0.2, ..defaults.gp };
         Self {
             base: BaseChoice::Linear { rate: 1.5 },
-            model: ModelSettings { gp: GpParams { length_scale: 0.2, ..defaults.gp }, ..defaults },
+            model: ModelSettings { gp, funnel: Some(FunnelParams::default()), ..defaults },
             scale: 50.0,
             subsample: 5,
             reach_radius: 1.0,

@@ -227,3 +227,27 @@ fn a_replay_of_a_session_that_changed_since_is_refused() {
     assert!(s.begin_rejudge(bad).is_err());
     assert_eq!(fingerprint(&s), before);
 }
+
+#[test]
+fn funnel_rows_leave_every_point_on_its_own_gp_row() {
+    let base = BaseDynamics::Linear(LinearDynamics::planar(1.0, 0.3, [0.0, 0.0]).unwrap());
+    let settings =
+        ModelSettings { funnel: Some(crate::model::FunnelParams::default()), ..ModelSettings::default() };
+    let mut s = Session::new(base, settings, DemoParams::default()).unwrap();
+    draw(&mut s, [-0.6, 0.4], 0.0, 0.0);
+    draw(&mut s, [0.5, -0.5], 2.0, 2.0);
+    let funnel: usize = s.points().iter().map(|p| usize::from(p.decision.funnel)).sum();
+    let own = s.points().iter().filter(|p| p.gp_index.is_some()).count();
+    assert!(funnel > 0 && own > 0, "funnel rows {funnel}, own rows {own}");
+    assert_eq!(own + funnel, s.model().len());
+    for p in s.points() {
+        if let Some(i) = p.gp_index {
+            assert_eq!(s.model().training_point(i).0, p.x.as_slice(), "point at {:?}", p.x);
+        }
+    }
+    // Undo and redo keep the bookkeeping exact.
+    let before = fingerprint(&s);
+    s.undo().unwrap();
+    s.redo().unwrap();
+    assert_eq!(fingerprint(&s), before);
+}

@@ -26,6 +26,8 @@ usage: gpmds-eval --lasa DIR [--shape NAME]... [--base linear|seds] [--out DIR] 
   --length-scale L  GP length scale in normalised units (data / 50; default 0.2)
   --rest-ratio R    samples slower than R |f(x)| are at rest and skipped (default 0.2; 0: off)
   --branch RULE     angle branch rule: local (default), prediction (before issue 11), principal
+  --funnel D,DEG    funnel: virtual samples D length scales beside each sample, turned DEG degrees
+                    towards it (default 0.3,35), or `off`
   --no-plots        skip the PNG figures
   -h, --help        show this text";
 
@@ -92,6 +94,8 @@ pub struct Args {
     pub rest_ratio: Option<f64>,
     /// Angle-branch rule override.
     pub branch: Option<gpmds::model::AngleBranch>,
+    /// Funnel override: `Some(None)` switches it off.
+    pub funnel: Option<Option<gpmds::model::FunnelParams>>,
     /// Protocols to run.
     pub protocol: Protocol,
     /// Held-out demonstrations (0-based); `None`: all.
@@ -132,6 +136,7 @@ pub fn parse(args: impl IntoIterator<Item = std::ffi::OsString>) -> Result<Comma
     let mut length_scale = None;
     let mut rest_ratio = None;
     let mut branch = None;
+    let mut funnel = None;
     let mut protocol = Protocol::Main;
     let mut held_out: Option<Vec<usize>> = None;
     let mut direction_only = false;
@@ -193,6 +198,10 @@ pub fn parse(args: impl IntoIterator<Item = std::ffi::OsString>) -> Result<Comma
                     }
                 });
             }
+            Long("funnel") => {
+                let v = text(parser.value().map_err(|e| e.to_string())?, "--funnel")?;
+                funnel = Some(parse_funnel(&v)?);
+            }
             Long("horizon") => {
                 horizon =
                     positive(text(parser.value().map_err(|e| e.to_string())?, "--horizon")?, "--horizon")?;
@@ -252,6 +261,7 @@ pub fn parse(args: impl IntoIterator<Item = std::ffi::OsString>) -> Result<Comma
         length_scale,
         rest_ratio,
         branch,
+        funnel,
         protocol,
         held_out,
         direction_only,
@@ -261,6 +271,18 @@ pub fn parse(args: impl IntoIterator<Item = std::ffi::OsString>) -> Result<Comma
         grid,
         displaced_rk4,
     }))
+}
+
+/// `off`, or `OFFSET,DEGREES` checked by [`gpmds::model::FunnelParams::check`].
+fn parse_funnel(v: &str) -> Result<Option<gpmds::model::FunnelParams>, String> {
+    if v == "off" {
+        return Ok(None);
+    }
+    let bad = || format!("--funnel expects `off` or OFFSET,DEGREES (e.g. 0.3,35), got `{v}`");
+    let (offset, degrees) = v.split_once(',').ok_or_else(bad)?;
+    let offset = offset.trim().parse::<f64>().map_err(|_| bad())?;
+    let angle = degrees.trim().parse::<f64>().map_err(|_| bad())?.to_radians();
+    gpmds::model::FunnelParams { offset, angle }.check().map(Some).map_err(|e| format!("--funnel: {e}"))
 }
 
 #[cfg(test)]
@@ -309,6 +331,11 @@ mod tests {
         assert_eq!(a.held_out, Some(vec![6, 1]));
         assert!(a.direction_only && !a.displaced);
         assert_eq!((a.ring, a.grid), (4, 0));
+        let Ok(Command::Run(a)) = run(&["--lasa", "x", "--funnel", "off"]) else { panic!("should parse") };
+        assert_eq!(a.funnel, Some(None));
+        let Ok(Command::Run(a)) = run(&["--lasa", "x", "--funnel", "0.5,30"]) else { panic!("should parse") };
+        let f = a.funnel.flatten().map(|f| (f.offset, f.angle.to_degrees().round()));
+        assert_eq!(f, Some((0.5, 30.0)));
     }
 
     #[test]
@@ -321,6 +348,8 @@ mod tests {
         assert!(run(&["--lasa", "x", "--horizon", "-1"]).unwrap_err().contains("positive"));
         assert!(run(&["--lasa", "x", "--rest-ratio", "1"]).unwrap_err().contains("[0, 1)"));
         assert!(run(&["--lasa", "x", "--branch", "nearest"]).unwrap_err().contains("unknown branch"));
+        assert!(run(&["--lasa", "x", "--funnel", "0.3"]).unwrap_err().contains("OFFSET,DEGREES"));
+        assert!(run(&["--lasa", "x", "--funnel", "0.3,95"]).unwrap_err().contains("angle"));
         assert!(run(&["--lasa", "x", "--protocol", "fig3"]).unwrap_err().contains("unknown protocol"));
         assert!(run(&["--lasa", "x", "--heldout-demo", "8"]).unwrap_err().contains("1..7"));
         assert!(run(&["--lasa", "x", "--grid", "1"]).is_err());

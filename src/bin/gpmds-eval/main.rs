@@ -60,6 +60,9 @@ fn settings(a: &args::Args) -> Result<CheckedEvalParams, String> {
     if let Some(b) = a.branch {
         model.branch = b;
     }
+    if let Some(f) = a.funnel {
+        model.funnel = f;
+    }
     model.selection.direction_only = a.direction_only;
     let displaced = a
         .displaced

@@ -1,0 +1,197 @@
+//! The funnel: virtual samples beside each demonstrated one that make a demonstration attract the
+//! paths next to it (a contraction term, expressed in GP-MDS's own terms).
+//!
+//! The seed's modulation copies a demonstration's *direction* into its neighbourhood. It does not pull
+//! neighbouring paths onto the demonstration: a reproduction that starts a little off the data, or drifts
+//! off it by the 10 degrees J2 tolerates, follows a parallel path and, at a bend, leaves the region the GP
+//! reshapes (EVALUATION.md, "Held-out SEDS + GP-MDS: why it fails"). The funnel offers, with every
+//! demonstrated sample `(x, xdot)`, two more (2-D; four in 3-D) at `y = x + d n`, for each unit normal
+//! `n` of `xdot` (`n . xdot = 0`), `d = offset l`, with the demonstrated velocity turned by `angle`
+//! towards the demonstration:
+//!
+//! `w = cos(angle) xdot - sin(angle) |xdot| n`.
+//!
+//! Each candidate is judged like a real sample (J1, J2, branch rule) and enters the GP only when the
+//! model predicts it badly, so the funnel costs rows only where the flow does not yet point inwards.
+//! `M(x)` stays a rotation and a positive scaling, so the funnel adds no equilibria and keeps the
+//! reshaped flow equal to the base far from the data.
+//!
+//! Demonstrations close together (LASA's seven per shape, strokes drawn side by side) would put one's
+//! funnel inside the other's path, with opposite turns a millimetre apart. So a candidate is skipped when a
+//! training point of *another* stroke lies within `d` of `y` (the band of demonstrations then attracts
+//! as a whole, its first stroke's funnel inside it being judged by the later strokes' samples), when `y`
+//! is inside the attractor blend's inner radius, and when the budget is full (the funnel never prunes).
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+
+/// Shape of the funnel (see the module docs). Validate with [`FunnelParams::check`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct FunnelParams {
+    /// Distance of the virtual samples from the demonstrated one, as a multiple of the length scale `l`,
+    /// in `(0, 2]`.
+    pub offset: f64,
+    /// Turn of the virtual samples' velocity towards the demonstration, radians, in `(0, pi/2)`.
+    pub angle: f64,
+}
+
+impl Default for FunnelParams {
+    /// `offset = 0.3` (3 mm at LASA's l = 10 mm), `angle = 35 degrees`: chosen on all 30 LASA shapes
+    /// (EVALUATION.md, "The funnel").
+    fn default() -> Self {
+        Self { offset: 0.3, angle: 35f64.to_radians() }
+    }
+}
+
+impl FunnelParams {
+    /// Checks the ranges above.
+    pub fn check(self) -> Result<Self> {
+        let offset_ok = self.offset > 0.0 && self.offset <= 2.0;
+        let angle_ok = self.angle > 0.0 && self.angle < std::f64::consts::FRAC_PI_2;
+        if offset_ok && angle_ok {
+            Ok(self)
+        } else {
+            Err(Error::OutOfRange {
+                what: "funnel",
+                value: if offset_ok { self.angle } else { self.offset },
+                allowed: "offset in (0, 2] length scales, angle in (0, pi/2) radians",
+            })
+        }
+    }
+}
+
+/// At most this many candidates per sample (3-D: two normals, both signs).
+pub(crate) const MAX_CANDIDATES: usize = 4;
+
+/// One virtual sample: where, and the velocity it asks for.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Candidate {
+    pub x: [f64; 3],
+    pub xdot: [f64; 3],
+}
+
+/// The funnel's candidates for the sample `(x, xdot)` (2-D or 3-D) at distance `d`, turned by `angle`
+/// (see the module docs), into `out`; returns how many (0 when `|xdot|` is below `min_speed`). O(D).
+pub(crate) fn candidates(
+    x: &[f64],
+    xdot: &[f64],
+    d: f64,
+    angle: f64,
+    min_speed: f64,
+    out: &mut [Candidate; MAX_CANDIDATES],
+) -> usize {
+    let dim = x.len().min(3);
+    let speed = xdot.iter().map(|v| v * v).sum::<f64>().sqrt();
+    if !(speed >= min_speed && speed > 0.0) || xdot.len() != dim {
+        return 0;
+    }
+    let mut normals = [[0.0; 3]; 2];
+    let count = unit_normals(&xdot[..dim], speed, &mut normals);
+    let (sin, cos) = angle.sin_cos();
+    let mut n_out = 0;
+    for normal in &normals[..count] {
+        for side in [1.0, -1.0] {
+            let mut c = Candidate { x: [0.0; 3], xdot: [0.0; 3] };
+            for k in 0..dim {
+                let n = side * normal[k];
+                c.x[k] = x[k] + d * n;
+                c.xdot[k] = cos * xdot[k] - sin * speed * n;
+            }
+            out[n_out] = c;
+            n_out += 1;
+        }
+    }
+    n_out
+}
+
+/// Orthonormal normals of `v` (length `speed > 0`): one in 2-D (`v` turned by +90 degrees), two in 3-D.
+fn unit_normals(v: &[f64], speed: f64, out: &mut [[f64; 3]; 2]) -> usize {
+    match v.len() {
+        2 => {
+            out[0] = [-v[1] / speed, v[0] / speed, 0.0];
+            1
+        }
+        3 => {
+            let u = [v[0] / speed, v[1] / speed, v[2] / speed];
+            // The axis least aligned with u gives a well-conditioned first normal.
+            let least = (0..3).min_by(|&a, &b| u[a].abs().total_cmp(&u[b].abs())).unwrap_or(0);
+            let mut e = [0.0; 3];
+            e[least] = 1.0;
+            let a = normalised(cross(u, e));
+            out[0] = a;
+            out[1] = cross(u, a);
+            2
+        }
+        _ => 0,
+    }
+}
+
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+
+fn normalised(v: [f64; 3]) -> [f64; 3] {
+    let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    [v[0] / n, v[1] / n, v[2] / n]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn dot(a: &[f64], b: &[f64]) -> f64 {
+        a.iter().zip(b).map(|(p, q)| p * q).sum()
+    }
+
+    #[test]
+    fn candidates_sit_beside_the_sample_and_turn_towards_it() {
+        let mut out = [Candidate { x: [0.0; 3], xdot: [0.0; 3] }; MAX_CANDIDATES];
+        let angle = 30f64.to_radians();
+        let n = candidates(&[1.0, 2.0], &[0.0, 2.0], 0.5, angle, 1e-6, &mut out);
+        assert_eq!(n, 2);
+        // Moving up: the left candidate (x - 0.5) turns right (+x), the right one turns left.
+        assert_eq!(out[0].x[..2], [0.5, 2.0]);
+        assert_eq!(out[1].x[..2], [1.5, 2.0]);
+        assert!((out[0].xdot[0] - 2.0 * angle.sin()).abs() < 1e-12);
+        assert!((out[1].xdot[0] + 2.0 * angle.sin()).abs() < 1e-12);
+        for c in &out[..2] {
+            assert!((c.xdot[1] - 2.0 * angle.cos()).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn three_d_candidates_are_four_at_distance_d_with_the_same_speed() {
+        let mut out = [Candidate { x: [0.0; 3], xdot: [0.0; 3] }; MAX_CANDIDATES];
+        let (x, v) = ([0.1, -0.2, 0.3], [0.3, -1.2, 0.5]);
+        let angle = 0.4;
+        assert_eq!(candidates(&x, &v, 0.25, angle, 1e-6, &mut out), 4);
+        let speed = dot(&v, &v).sqrt();
+        for c in &out {
+            let offset: Vec<f64> = (0..3).map(|k| c.x[k] - x[k]).collect();
+            assert!((dot(&offset, &offset).sqrt() - 0.25).abs() < 1e-12);
+            assert!(dot(&offset, &v).abs() < 1e-12, "offset normal to the velocity");
+            assert!((dot(&c.xdot, &c.xdot).sqrt() - speed).abs() < 1e-12);
+            // Turned by `angle`, towards the sample (against the offset).
+            assert!((dot(&c.xdot, &v) / (speed * speed) - angle.cos()).abs() < 1e-12);
+            assert!(dot(&c.xdot, &offset) < 0.0);
+        }
+    }
+
+    #[test]
+    fn no_candidates_for_a_sample_too_slow_to_have_a_direction() {
+        let mut out = [Candidate { x: [0.0; 3], xdot: [0.0; 3] }; MAX_CANDIDATES];
+        assert_eq!(candidates(&[0.0, 0.0], &[0.0, 0.0], 0.5, 0.3, 1e-6, &mut out), 0);
+        assert_eq!(candidates(&[0.0, 0.0], &[f64::NAN, 0.0], 0.5, 0.3, 1e-6, &mut out), 0);
+    }
+
+    #[test]
+    fn out_of_range_parameters_are_refused() {
+        assert!(FunnelParams::default().check().is_ok());
+        for (offset, angle) in
+            [(0.0, 0.5), (2.5, 0.5), (f64::NAN, 0.5), (0.3, 0.0), (0.3, 1.6), (0.3, f64::NAN)]
+        {
+            assert!(FunnelParams { offset, angle }.check().is_err(), "{offset} {angle}");
+        }
+    }
+}
