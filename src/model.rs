@@ -240,6 +240,13 @@ impl ModelSettings {
     }
 }
 
+/// Where a GP row came from: its stroke, and whether the funnel made it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Origin {
+    stroke: u64,
+    funnel: bool,
+}
+
 /// Modulation fields on a regular 2-D grid (effective, i.e. after the guards).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModulationGrid {
@@ -283,8 +290,9 @@ pub struct GpMds {
     /// Insertion sequence number of each GP row (for age-based pruning).
     ages: Vec<u64>,
     next_age: u64,
-    /// The stroke each GP row came from (conflict replacement), and the current stroke's number.
-    strokes: Vec<u64>,
+    /// Where each GP row came from (conflict replacement, the funnel's skip rule), and the current
+    /// stroke's number.
+    strokes: Vec<Origin>,
     stroke: u64,
     /// Reference speed of the current stroke for the rest rule, when the caller knows it.
     stroke_speed: Option<f64>,
@@ -447,14 +455,18 @@ impl GpMds {
             if self.gp.is_empty() { Reason::FirstPoint } else { self.settings.selection.judge(j1, j2) };
         let mut decision = Decision { accepted: false, j1, j2, reason, pruned: None, funnel: 0 };
         if reason.accepts() {
-            decision.pruned = match self.conflicting_point(x, &target[..n])? {
+            let replaced = match self.conflicting_point(x, &target[..n])? {
+                Some(i) => Some(i),
+                None => self.displaced_funnel_row(x, &target[..n])?,
+            };
+            decision.pruned = match replaced {
                 Some(i) => {
                     self.remove_point(i)?;
                     Some(i)
                 }
                 None => self.make_room(x)?,
             };
-            self.push_trained(x, &target[..n])?;
+            self.push_trained(x, &target[..n], false)?;
             decision.accepted = true;
         }
         decision.funnel = self.offer_funnel(x, xdot)?;
@@ -502,7 +514,7 @@ impl GpMds {
             }
             let (j1, j2) = self.judge_errors(y, &mut target[..n])?;
             if self.settings.selection.judge(j1, j2).accepts() {
-                self.push_trained(y, &target[..n])?;
+                self.push_trained(y, &target[..n], true)?;
                 added += 1;
             }
         }
@@ -512,8 +524,9 @@ impl GpMds {
     /// Whether a training point of another stroke lies within `d` of `y`. O(M D).
     fn near_other_stroke(&self, y: &[f64], d: f64) -> bool {
         let d2 = d * d;
-        (0..self.gp.len())
-            .any(|i| self.strokes[i] != self.stroke && crate::kernel::sq_dist(y, self.gp.input(i)) <= d2)
+        (0..self.gp.len()).any(|i| {
+            self.strokes[i].stroke != self.stroke && crate::kernel::sq_dist(y, self.gp.input(i)) <= d2
+        })
     }
 
     /// Moves `target`'s rotation to the representative [`ModelSettings::branch`] asks for; `predicted`
@@ -545,7 +558,7 @@ impl GpMds {
         let mut best: Option<(f64, usize)> = None;
         for i in 0..self.gp.len() {
             let d2 = crate::kernel::sq_dist(x, self.gp.input(i));
-            if d2 > r2 || self.strokes[i] == self.stroke || best.is_some_and(|(b, _)| b <= d2) {
+            if d2 > r2 || self.strokes[i].stroke == self.stroke || best.is_some_and(|(b, _)| b <= d2) {
                 continue;
             }
             if self.modulation.rotation_distance(target, self.gp.target(i))? > c.min_angle {
@@ -555,11 +568,33 @@ impl GpMds {
         Ok(best.map(|(_, i)| i))
     }
 
-    /// Appends a training point of the current stroke. O(M^2).
-    fn push_trained(&mut self, x: &[f64], theta: &[f64]) -> Result<()> {
+    /// The funnel row of an earlier stroke that a demonstrated target at `x` displaces, if any: the
+    /// nearest within the funnel's offset `d` whose rotation differs from `target` by more than half the
+    /// funnel's angle (a later demonstration passing where an earlier one's funnel turned the flow
+    /// towards it). O(M D).
+    fn displaced_funnel_row(&self, x: &[f64], target: &[f64]) -> Result<Option<usize>> {
+        let Some(f) = self.settings.funnel else { return Ok(None) };
+        let r2 = (f.offset * self.settings.gp.length_scale).powi(2);
+        let mut best: Option<(f64, usize)> = None;
+        for i in 0..self.gp.len() {
+            let origin = self.strokes[i];
+            let d2 = crate::kernel::sq_dist(x, self.gp.input(i));
+            if !origin.funnel || origin.stroke == self.stroke || d2 > r2 || best.is_some_and(|(b, _)| b <= d2)
+            {
+                continue;
+            }
+            if self.modulation.rotation_distance(target, self.gp.target(i))? > 0.5 * f.angle {
+                best = Some((d2, i));
+            }
+        }
+        Ok(best.map(|(_, i)| i))
+    }
+
+    /// Appends a training point of the current stroke (a funnel row or not). O(M^2).
+    fn push_trained(&mut self, x: &[f64], theta: &[f64], funnel: bool) -> Result<()> {
         self.gp.add_sample(x, theta)?;
         self.ages.push(self.next_age);
-        self.strokes.push(self.stroke);
+        self.strokes.push(Origin { stroke: self.stroke, funnel });
         self.next_age += 1;
         self.bump();
         Ok(())
@@ -644,7 +679,7 @@ impl GpMds {
 
     /// Adds a training point directly, bypassing selection (used when loading a saved model).
     pub fn insert_trained(&mut self, x: &[f64], theta: &[f64]) -> Result<()> {
-        self.push_trained(x, theta)
+        self.push_trained(x, theta, false)
     }
 
     /// Replaces the GP hyperparameters (refactor, O(M^3 / 3)); unchanged on error.

@@ -136,7 +136,7 @@ pub struct Decision {
     /// Why.
     pub reason: Reason,
     /// Index of a training point removed, if any: a conflicting point of an earlier stroke replaced by
-    /// this one, or the point the budget pruned.
+    /// this one, an earlier stroke's funnel row it displaces, or the point the budget pruned.
     pub pruned: Option<usize>,
     /// Rows the funnel ([`crate::model::FunnelParams`]) added with this sample, after its own row.
     #[serde(default)]

@@ -18,9 +18,12 @@
 //!
 //! Demonstrations close together (LASA's seven per shape, strokes drawn side by side) would put one's
 //! funnel inside the other's path, with opposite turns a millimetre apart. So a candidate is skipped when a
-//! training point of *another* stroke lies within `d` of `y` (the band of demonstrations then attracts
-//! as a whole, its first stroke's funnel inside it being judged by the later strokes' samples), when `y`
-//! is inside the attractor blend's inner radius, and when the budget is full (the funnel never prunes).
+//! training point of *another* stroke lies within `d` of `y`, when `y` is inside the attractor blend's
+//! inner radius, and when the budget is full (the funnel never prunes); and an accepted sample removes
+//! the nearest funnel row of an earlier stroke within `d` whose rotation differs from its target by more
+//! than `angle / 2` (reported as [`crate::selection::Decision::pruned`]). The band of demonstrations then
+//! attracts as a whole: on LASA this rule removed the cycles the funnel had made on GShape and halved the
+//! rows over SEDS (EVALUATION.md, "The funnel").
 
 use serde::{Deserialize, Serialize};
 

@@ -82,18 +82,23 @@ fn a_second_stroke_puts_no_funnel_row_near_the_first_strokes_rows() {
     for (x, v) in line(0.5) {
         model.offer(&x, &v).unwrap();
     }
-    let first = model.len();
+    let mut first: Vec<Vec<f64>> = (0..model.len()).map(|i| model.gp().input(i).to_vec()).collect();
     model.begin_stroke();
+    let mut funnel_rows = 0;
     for (x, v) in line(0.5 + 0.8 * d) {
-        let before = model.len();
         let decision = model.offer(&x, &v).unwrap();
-        let own = usize::from(decision.accepted);
-        for i in before + own..model.len() {
+        if let Some(removed) = decision.pruned {
+            first.remove(removed); // a first-stroke row the second displaced (removals are of old rows)
+        }
+        // The funnel's rows are the last `decision.funnel` ones.
+        for i in model.len() - usize::from(decision.funnel)..model.len() {
             let y = model.gp().input(i);
-            let nearest = (0..first).map(|j| crate::kernel::sq_dist(y, model.gp().input(j)).sqrt());
+            let nearest = first.iter().map(|p| crate::kernel::sq_dist(y, p).sqrt());
             assert!(nearest.fold(f64::INFINITY, f64::min) > d, "funnel row {i} at {y:?}");
+            funnel_rows += 1;
         }
     }
+    assert!(funnel_rows > 0, "the second stroke's outer side gets a funnel");
 }
 
 #[test]
@@ -127,4 +132,35 @@ fn three_d_funnel_rows_surround_the_demonstration() {
         assert!(v[0] > 0.0, "still along the demonstration: {v:?}");
         assert!(v[1] * dy + v[2] * dz < 0.0, "offset ({dy}, {dz}): {v:?} points away");
     }
+}
+
+#[test]
+fn a_later_demonstration_displaces_the_funnel_rows_it_passes_through() {
+    let params = FunnelParams::default();
+    let d = params.offset * ModelSettings::default().gp.length_scale;
+    let mut model = GpMds::new(linear(), with_funnel(Some(params))).unwrap();
+    for (x, v) in line(0.5) {
+        model.offer(&x, &v).unwrap();
+    }
+    // A second demonstration along the first one's upper funnel rows, in the same direction, sampled
+    // half-way between the first one's samples (so that rows on the first one's grid are its funnel's).
+    let on_first_grid = |x: f64| ((x + 0.6) / 0.01 - ((x + 0.6) / 0.01).round()).abs() < 1e-6;
+    let funnel_rows_on = |m: &GpMds| {
+        (0..m.len())
+            .map(|i| m.gp().input(i))
+            .filter(|y| (y[1] - (0.5 + d)).abs() < 1e-9 && on_first_grid(y[0]))
+            .count()
+    };
+    let before = funnel_rows_on(&model);
+    assert!(before > 0);
+    model.begin_stroke();
+    let mut pruned = 0;
+    for (x, v) in line(0.5 + d) {
+        pruned += usize::from(model.offer(&[x[0] + 0.005, x[1]], &v).unwrap().pruned.is_some());
+    }
+    assert!(pruned > 0, "the second demonstration displaced nothing");
+    assert!(funnel_rows_on(&model) < before, "{} of {before} funnel rows left", funnel_rows_on(&model));
+    // Where it passed, the flow now follows the second demonstration, not the first one's funnel.
+    let v = model.velocity(&[-0.2, 0.5 + d]);
+    assert!(v[1].abs() < 0.25 * v[0], "{v:?}");
 }
