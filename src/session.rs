@@ -16,7 +16,9 @@ use crate::io::{check_header, parse_json};
 use crate::model::{GpMds, GpParamsJob, ModelSettings};
 use crate::selection::Decision;
 
+mod pen;
 mod replay;
+pub use pen::{Offered, PenSample, PenStroke, StrokeEnd};
 pub use replay::{Replay, UndoStart};
 
 /// Format tag of session files.
@@ -60,10 +62,20 @@ pub struct Counts {
     pub rejected: usize,
 }
 
+/// Where the history after the last clear starts: the first shown stroke and point.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct SinceClear {
+    /// Index into [`Session::strokes`].
+    pub strokes: usize,
+    /// Index into [`Session::points`].
+    pub points: usize,
+}
+
 #[derive(Debug, Clone)]
 struct ActiveStroke {
     builder: StrokeBuilder,
     pairs: Vec<TrainingPair>,
+    pen: PenStroke,
     gp_len_before: usize,
     points_before: usize,
     pruned: bool,
@@ -101,7 +113,10 @@ pub struct Session {
     model: GpMds,
     demo: CheckedDemoParams,
     history: Vec<(Operation, Applied)>,
-    redo: Vec<Operation>,
+    /// The raw pen samples of each stroke in `history`, in order (one per [`Operation::Stroke`]).
+    strokes: Vec<PenStroke>,
+    /// Undone operations, the last undone last; the pen samples are empty for non-strokes.
+    redo: Vec<(Operation, PenStroke)>,
     points: Vec<PointRecord>,
     active: Option<ActiveStroke>,
 }
@@ -113,6 +128,7 @@ impl Session {
             model: GpMds::new(base, settings)?,
             demo: demo.check()?,
             history: Vec::new(),
+            strokes: Vec::new(),
             redo: Vec::new(),
             points: Vec::new(),
             active: None,
@@ -146,6 +162,25 @@ impl Session {
         self.active.is_some()
     }
 
+    /// The raw pen samples of every stroke in the history, oldest first.
+    pub fn strokes(&self) -> &[PenStroke] {
+        &self.strokes
+    }
+
+    /// The raw pen samples of the stroke being drawn, if any.
+    pub fn active_stroke(&self) -> Option<&PenStroke> {
+        self.active.as_ref().map(|a| &a.pen)
+    }
+
+    /// Where the history after the last clear starts (what a canvas shows). O(history).
+    pub fn since_clear(&self) -> SinceClear {
+        let Some(i) = self.history.iter().rposition(|(op, _)| *op == Operation::Clear) else {
+            return SinceClear::default();
+        };
+        let strokes = self.history[..i].iter().filter(|(op, _)| matches!(op, Operation::Stroke(_))).count();
+        SinceClear { strokes, points: self.history[i].1.points_before }
+    }
+
     /// Number of operations that can be undone / redone.
     pub fn history_depth(&self) -> (usize, usize) {
         (self.history.len(), self.redo.len())
@@ -158,6 +193,7 @@ impl Session {
         self.active = Some(ActiveStroke {
             builder: StrokeBuilder::new(self.model.modulation().dim(), &self.demo)?,
             pairs: Vec::new(),
+            pen: PenStroke::default(),
             gp_len_before: self.model.len(),
             points_before: self.points.len(),
             pruned: false,
@@ -165,21 +201,22 @@ impl Session {
         Ok(())
     }
 
-    /// Feeds one pen sample (time in seconds, position). New training pairs are offered to the model at
-    /// once; returns how many points were added to [`Session::points`]. A bad sample (NaN, time going
-    /// backwards, wrong length) is an error and changes nothing. Without an active stroke, one starts.
-    pub fn push_sample(&mut self, t: f64, x: &[f64]) -> Result<usize> {
+    /// Feeds one pen sample (time in seconds, position); the stroke keeps it. New training pairs are
+    /// offered to the model at once; returns what they did. A bad sample (NaN, time going backwards,
+    /// wrong length) is an error and changes nothing. Without an active stroke, one starts.
+    pub fn push_sample(&mut self, t: f64, x: &[f64]) -> Result<Offered> {
         if self.active.is_none() {
             self.begin_stroke()?;
         }
-        let Some(active) = self.active.as_mut() else { return Ok(0) };
-        let mut fresh = Vec::new();
-        active.builder.push(t, x, &mut fresh)?;
-        self.offer_pairs(fresh)
+        let Some(active) = self.active.as_mut() else { return Ok(Offered::default()) };
+        let mut new_pairs = Vec::new();
+        active.builder.push(t, x, &mut new_pairs)?;
+        active.pen.samples.push(PenSample { t, x: x.to_vec() });
+        self.offer_pairs(new_pairs)
     }
 
-    fn offer_pairs(&mut self, pairs: Vec<TrainingPair>) -> Result<usize> {
-        let mut added = 0;
+    fn offer_pairs(&mut self, pairs: Vec<TrainingPair>) -> Result<Offered> {
+        let mut done = Offered::default();
         for pair in pairs {
             let decision = self.model.offer(&pair.x, &pair.xdot)?;
             self.record(&pair, decision);
@@ -187,9 +224,9 @@ impl Session {
                 active.pruned |= decision.pruned.is_some();
                 active.pairs.push(pair);
             }
-            added += 1;
+            done = done.plus(Offered { offered: 1, accepted: usize::from(decision.accepted) });
         }
-        Ok(added)
+        Ok(done)
     }
 
     fn record(&mut self, pair: &TrainingPair, decision: Decision) {
@@ -210,29 +247,59 @@ impl Session {
         }
     }
 
-    /// Ends the active stroke (flushing its last samples) and records it in the history; returns the
-    /// number of points added by the flush. A stroke that produced no pairs leaves no history entry.
-    pub fn end_stroke(&mut self) -> usize {
-        let Some(active) = self.active.as_ref() else { return 0 };
+    /// Ends the active stroke (flushing its last samples) and records it, with its pen samples, in the
+    /// history. A stroke that produced no pairs leaves no history entry. No active stroke: no change.
+    pub fn end_stroke(&mut self) -> StrokeEnd {
+        let Some(active) = self.active.as_ref() else { return StrokeEnd::default() };
         let mut tail = Vec::new();
         active.builder.clone().finish(&mut tail);
         let (gp_len_before, points_before) = (active.gp_len_before, active.points_before);
         // The builder validated every sample, so offering its pairs cannot fail.
-        let added = self.offer_pairs(tail).unwrap_or(0);
+        let flushed = self.offer_pairs(tail).unwrap_or_default();
         self.model.end_stroke();
-        let Some(active) = self.active.take() else { return added };
-        if !active.pairs.is_empty() {
+        let Some(active) = self.active.take() else { return StrokeEnd { flushed, recorded: false } };
+        let recorded = !active.pairs.is_empty();
+        if recorded {
             let applied = Applied { gp_len_before, points_before, truncatable: !active.pruned };
-            self.history.push((Operation::Stroke(active.pairs), applied));
+            self.push_entry(Operation::Stroke(active.pairs), applied, active.pen);
             self.redo.clear();
         }
-        added
+        StrokeEnd { flushed, recorded }
     }
 
-    /// Offers a whole demonstration (e.g. from a file) as one stroke.
+    /// Ends the active stroke and takes it back (a gesture that turned out not to be a stroke): at
+    /// once if the GP can drop it exactly, else by the replay returned. It is not redoable.
+    pub fn cancel_stroke(&mut self) -> Result<UndoStart> {
+        if !self.end_stroke().recorded {
+            return Ok(UndoStart::Nothing);
+        }
+        self.begin_undo_keeping(false)
+    }
+
+    /// Offers a whole demonstration (e.g. from a file) as one stroke (with no pen samples); returns
+    /// the number of points added.
     pub fn add_pairs(&mut self, pairs: Vec<TrainingPair>) -> Result<usize> {
         self.end_stroke();
         self.apply(Operation::Stroke(pairs))
+    }
+
+    /// Appends a history entry (with the stroke's pen samples if it is a stroke).
+    fn push_entry(&mut self, op: Operation, applied: Applied, pen: PenStroke) {
+        if matches!(op, Operation::Stroke(_)) {
+            self.strokes.push(pen);
+        }
+        self.history.push((op, applied));
+    }
+
+    /// Removes the last history entry, with its pen samples (empty for non-strokes).
+    fn pop_entry(&mut self) -> Option<(Operation, Applied, PenStroke)> {
+        let (op, applied) = self.history.pop()?;
+        let pen = if matches!(op, Operation::Stroke(_)) {
+            self.strokes.pop().unwrap_or_default()
+        } else {
+            PenStroke::default()
+        };
+        Some((op, applied, pen))
     }
 
     /// Deletes GP training point `gp_index` (undoable).
@@ -253,7 +320,7 @@ impl Session {
     /// Applies an operation as a new history entry (clears the redo stack).
     fn apply(&mut self, op: Operation) -> Result<usize> {
         let applied = self.replay_one(&op)?;
-        self.history.push((op, applied));
+        self.push_entry(op, applied, PenStroke::default());
         self.redo.clear();
         Ok(self.points.len() - applied.points_before)
     }
@@ -291,23 +358,23 @@ impl Session {
     /// Undoes the last operation; false if there is none.
     pub fn undo(&mut self) -> Result<bool> {
         self.end_stroke();
-        let Some((op, applied)) = self.history.pop() else { return Ok(false) };
+        let Some((op, applied, pen)) = self.pop_entry() else { return Ok(false) };
         if applied.truncatable {
             self.model.truncate(applied.gp_len_before);
             self.points.truncate(applied.points_before);
         } else {
             self.replay_all(self.model.base().clone())?;
         }
-        self.redo.push(op);
+        self.redo.push((op, pen));
         Ok(true)
     }
 
     /// Redoes the last undone operation; false if there is none.
     pub fn redo(&mut self) -> Result<bool> {
         self.end_stroke();
-        let Some(op) = self.redo.pop() else { return Ok(false) };
+        let Some((op, pen)) = self.redo.pop() else { return Ok(false) };
         let applied = self.replay_one(&op)?;
-        self.history.push((op, applied));
+        self.push_entry(op, applied, pen);
         Ok(true)
     }
 
@@ -366,7 +433,13 @@ impl Session {
         for (i, op) in file.operations.into_iter().enumerate() {
             let applied =
                 session.replay_one(&op).map_err(|e| Error::Format(format!("operation {i}: {e}")))?;
-            session.history.push((op, applied));
+            let pen = match &op {
+                Operation::Stroke(pairs) => PenStroke {
+                    samples: pairs.iter().map(|p| PenSample { t: 0.0, x: p.x.clone() }).collect(),
+                },
+                _ => PenStroke::default(),
+            };
+            session.push_entry(op, applied, pen);
         }
         Ok(session)
     }

@@ -50,8 +50,8 @@ fn left_drag_on_the_canvas_captures_a_stroke_in_world_coordinates() {
     let samples = &app.strokes()[0].samples;
     assert!(samples.len() >= 15, "only {} samples", samples.len());
     // World coordinates: the ends map back to the screen points that were dragged.
-    let first = app.world_to_screen(samples[0].x).unwrap();
-    let last = app.world_to_screen(samples[samples.len() - 1].x).unwrap();
+    let first = app.world_to_screen(&samples[0].x).unwrap();
+    let last = app.world_to_screen(&samples[samples.len() - 1].x).unwrap();
     assert!(first.distance(a) < 1.5, "first sample at {first:?}, pressed at {a:?}");
     assert!(last.distance(b) < 1.5, "last sample at {last:?}, released at {b:?}");
     assert!(samples[samples.len() - 1].x[1] < samples[0].x[1]);
@@ -171,7 +171,7 @@ fn panning_moves_the_view_but_not_the_stroke_and_undo_removes_it() {
     let mut h = harness();
     left_drag(&mut h, pos2(500.0, 400.0), pos2(700.0, 300.0), 10);
     let stroke = h.state().strokes()[0].clone();
-    let screen_before = h.state().world_to_screen(stroke.samples[0].x).unwrap();
+    let screen_before = h.state().world_to_screen(&stroke.samples[0].x).unwrap();
 
     // Middle-drag by (+80, +40) points: pans, draws nothing.
     let (m0, m1) = (pos2(800.0, 600.0), pos2(880.0, 640.0));
@@ -190,7 +190,7 @@ fn panning_moves_the_view_but_not_the_stroke_and_undo_removes_it() {
     let app = h.state();
     assert_eq!(app.strokes().len(), 1, "a middle drag must not add a stroke");
     assert_eq!(app.strokes()[0], stroke, "world coordinates must not change with the view");
-    let screen_after = app.world_to_screen(stroke.samples[0].x).unwrap();
+    let screen_after = app.world_to_screen(&stroke.samples[0].x).unwrap();
     let moved: Vec2 = screen_after - screen_before;
     assert!((moved - vec2(80.0, 40.0)).length() < 2.0, "content moved by {moved:?}");
 
@@ -208,8 +208,8 @@ fn zoom_about_the_pointer_keeps_the_world_point_under_it() {
     h.hover_at(anchor);
     h.run_steps(2);
     let w_before = h.state().screen_to_world(anchor).unwrap();
-    let end = h.state().strokes()[0].samples.last().unwrap().x;
-    let d_before = h.state().world_to_screen(end).unwrap().distance(anchor);
+    let end = h.state().strokes()[0].samples.last().unwrap().x.clone();
+    let d_before = h.state().world_to_screen(&end).unwrap().distance(anchor);
 
     h.event(Event::Zoom(2.0));
     h.run_steps(2);
@@ -217,7 +217,7 @@ fn zoom_about_the_pointer_keeps_the_world_point_under_it() {
     let app = h.state();
     let w_after = app.screen_to_world(anchor).unwrap();
     assert!((w_after[0] - w_before[0]).abs() < 1e-3 && (w_after[1] - w_before[1]).abs() < 1e-3);
-    let d_after = app.world_to_screen(end).unwrap().distance(anchor);
+    let d_after = app.world_to_screen(&end).unwrap().distance(anchor);
     assert!((d_after / d_before - 2.0).abs() < 0.02, "distance {d_before} -> {d_after}");
     assert_eq!(app.strokes().len(), 1, "zooming must not draw");
 }
@@ -638,7 +638,7 @@ fn on_a_phone_a_stroke_started_at_a_quarter_of_the_width_draws() {
     left_drag(&mut h, a, b, 16);
     let app = h.state();
     assert_eq!(app.strokes().len(), 1);
-    let first = app.world_to_screen(app.strokes()[0].samples[0].x).unwrap();
+    let first = app.world_to_screen(&app.strokes()[0].samples[0].x).unwrap();
     assert!(first.distance(a) < 1.5, "first sample at {first:?}");
 }
 

@@ -16,6 +16,11 @@ pub fn to_world(p: Pos2) -> [f64; 2] {
     [f64::from(p.x), f64::from(p.y)]
 }
 
+/// The first two coordinates of a world point (`None` if it has fewer).
+pub fn planar(x: &[f64]) -> Option<[f64; 2]> {
+    Some([*x.first()?, *x.get(1)?])
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -45,7 +45,7 @@ use crate::dynamics::{BaseDynamics, Dynamics as _, LinearDynamics};
 use crate::gp::{FitParams, HyperparameterFit};
 use crate::model::GpMds;
 use crate::seds::SedsParams;
-use crate::session::{Operation, Session, UndoStart};
+use crate::session::{Offered, Operation, PenStroke, Session, UndoStart};
 use egui::emath::RectTransform;
 use egui::{Align2, Color32, FontId, Key, Modifiers, Pos2, Rect, Shape, Stroke, Ui};
 
@@ -72,13 +72,6 @@ pub use heatmap::HeatLayer;
 /// Where the app publishes its [`StatusReport`] after every frame (read by the web entry's JS hook).
 pub type StatusSink = Rc<RefCell<StatusReport>>;
 
-/// One demonstration as drawn: samples in world coordinates with time stamps.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct CapturedStroke {
-    /// Samples in time order.
-    pub samples: Vec<Sample>,
-}
-
 /// Canvas colours (dark theme).
 mod palette {
     use egui::Color32;
@@ -95,17 +88,6 @@ mod palette {
     pub const LEGEND_BG: Color32 = Color32::from_rgba_premultiplied(12, 14, 19, 230);
 }
 
-/// An app-side mirror of one session history entry (what the canvas needs to undo along with it).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum AppOp {
-    /// A stroke (its raw samples are the last of `strokes`).
-    Stroke,
-    /// A point deletion.
-    Delete,
-    /// A clear: strokes and points before these counts are hidden.
-    Clear { strokes: usize, points: usize },
-}
-
 /// A hyperparameter fit running a few iterations per frame.
 struct RunningFit {
     fit: HyperparameterFit,
@@ -118,14 +100,9 @@ pub struct GpmdsApp {
     applied_base: controls::BaseSettings,
     session: Session,
     epoch: u64,
-    ops: Vec<AppOp>,
-    redo_ops: Vec<AppOp>,
-    strokes: Vec<CapturedStroke>,
-    redo_strokes: Vec<CapturedStroke>,
     view: View,
     needs_fit: bool,
     interaction: CanvasInteraction,
-    current: Option<CapturedStroke>,
     cache: RenderCache,
     heat: HeatTexture,
     convergence: ConvergenceLayer,
@@ -199,14 +176,9 @@ impl GpmdsApp {
             session: default_session(&controls.base),
             controls,
             epoch: 1,
-            ops: Vec::new(),
-            redo_ops: Vec::new(),
-            strokes: Vec::new(),
-            redo_strokes: Vec::new(),
             view: View::default(),
             needs_fit: true,
             interaction: CanvasInteraction::default(),
-            current: None,
             cache: RenderCache::default(),
             heat: HeatTexture::default(),
             convergence: ConvergenceLayer::default(),
@@ -336,15 +308,15 @@ impl GpmdsApp {
         ctx.set_theme(egui::Theme::Dark);
     }
 
-    /// Raw strokes currently shown (after the last clear), oldest first.
-    pub fn strokes(&self) -> &[CapturedStroke] {
-        let from = self.clear_mark().0.min(self.strokes.len());
-        &self.strokes[from..]
+    /// Raw strokes currently shown (the session's after its last clear), oldest first.
+    pub fn strokes(&self) -> &[PenStroke] {
+        let strokes = self.session.strokes();
+        strokes.get(self.session.since_clear().strokes..).unwrap_or_default()
     }
 
     /// The stroke being drawn, if any.
-    pub fn current_stroke(&self) -> Option<&CapturedStroke> {
-        self.current.as_ref()
+    pub fn current_stroke(&self) -> Option<&PenStroke> {
+        self.session.active_stroke()
     }
 
     /// The session (model, points, history).
@@ -377,8 +349,9 @@ impl GpmdsApp {
         self.to_screen.map(|t| convert::to_world(t.inverse().transform_pos(p)))
     }
 
-    /// The screen position of world point `w` as of the last frame.
-    pub fn world_to_screen(&self, w: [f64; 2]) -> Option<Pos2> {
+    /// The screen position of world point `w` (its first two coordinates) as of the last frame.
+    pub fn world_to_screen(&self, w: impl AsRef<[f64]>) -> Option<Pos2> {
+        let w = convert::planar(w.as_ref())?;
         self.to_screen.map(|t| screen_of(&t, w))
     }
 
@@ -394,27 +367,17 @@ impl GpmdsApp {
             Ok(s) => s,
             Err(e) => return self.last_error = Some(e.to_string()),
         };
-        let mut strokes = Vec::new();
         for path in &ex.strokes {
             if session.begin_stroke().is_err() {
                 continue;
             }
-            let samples: Vec<Sample> = path.iter().map(|&(t, x)| Sample { t, x }).collect();
-            for s in &samples {
-                if let Err(e) = session.push_sample(s.t, &s.x) {
+            for &(t, x) in path {
+                if let Err(e) = session.push_sample(t, &x) {
                     self.last_error = Some(e.to_string());
                 }
             }
-            let before = session.history_depth().0;
             session.end_stroke();
-            if session.history_depth().0 > before {
-                strokes.push(CapturedStroke { samples });
-            }
         }
-        self.ops = vec![AppOp::Stroke; strokes.len()];
-        self.strokes = strokes;
-        self.redo_ops.clear();
-        self.redo_strokes.clear();
         self.session = session;
         self.controls.base = ex.base;
         self.applied_base = ex.base;
@@ -465,32 +428,11 @@ impl GpmdsApp {
         &self.data
     }
 
-    /// Replaces the session (a loaded file, a link or storage) and rebuilds the app's mirror of its
-    /// history; loaded strokes are drawn through their training positions.
+    /// Replaces the session (a loaded file, a link or storage); loaded strokes are drawn through
+    /// their training positions.
     pub fn replace_session(&mut self, session: Session) {
-        let (mut ops, mut strokes, mut points) = (Vec::new(), Vec::new(), 0);
-        for op in session.to_file().operations {
-            match op {
-                Operation::Stroke(pairs) => {
-                    points += pairs.len();
-                    let samples = pairs
-                        .iter()
-                        .filter_map(|p| Some(Sample { t: 0.0, x: [*p.x.first()?, *p.x.get(1)?] }))
-                        .collect();
-                    strokes.push(CapturedStroke { samples });
-                    ops.push(AppOp::Stroke);
-                }
-                Operation::DeletePoint(_) => ops.push(AppOp::Delete),
-                Operation::Clear => ops.push(AppOp::Clear { strokes: strokes.len(), points }),
-            }
-        }
-        self.ops = ops;
-        self.strokes = strokes;
-        self.redo_ops.clear();
-        self.redo_strokes.clear();
         self.controls.model = ModelSliders::from_settings(session.model().settings());
         self.session = session;
-        self.current = None;
         self.trajectories.clear();
         self.picked = None;
         self.fit = None;
@@ -511,16 +453,6 @@ impl GpmdsApp {
     fn report_error(&mut self, message: String) {
         self.data.error = Some(message.clone());
         self.last_error = Some(message);
-    }
-
-    /// Mirrors history entries the session gained outside the canvas (fed demonstrations).
-    fn sync_history(&mut self) {
-        while self.ops.len() < self.session.history_depth().0 {
-            self.ops.push(AppOp::Stroke);
-            self.strokes.push(CapturedStroke::default());
-        }
-        self.redo_ops.clear();
-        self.redo_strokes.clear();
     }
 
     /// Files (picked or dropped), the feeder, the SEDS job and the demonstration metrics.
@@ -548,7 +480,6 @@ impl GpmdsApp {
         }
         self.session_actions(session_action, attractor);
         if self.data.feed_frame(&mut self.session) {
-            self.sync_history();
             ctx.request_repaint();
         }
         self.step_seds(ctx);
@@ -831,24 +762,16 @@ impl GpmdsApp {
         match step {
             BenchStep::Fill(strokes) => {
                 for pairs in strokes {
-                    let before = self.session.history_depth().0;
                     if let Err(e) = self.session.add_pairs(pairs) {
                         self.last_error = Some(e.to_string());
-                    }
-                    if self.session.history_depth().0 > before {
-                        self.push_op(AppOp::Stroke);
-                        self.strokes.push(CapturedStroke::default());
                     }
                 }
             }
             BenchStep::Begin => self.begin_stroke(),
-            BenchStep::Sample(t, x) => {
-                if let Some(cur) = &mut self.current {
-                    cur.samples.push(Sample { t, x });
-                }
-                self.feed(Sample { t, x });
+            BenchStep::Sample(t, x) => self.feed(Sample { t, x }),
+            BenchStep::End => {
+                self.end_stroke();
             }
-            BenchStep::End => self.end_stroke(),
             BenchStep::Undo => self.undo(),
             BenchStep::Rejudge => self.apply_model(true),
             BenchStep::SetLengthScale(l) => {
@@ -859,50 +782,38 @@ impl GpmdsApp {
         }
     }
 
-    fn push_op(&mut self, op: AppOp) {
-        self.ops.push(op);
-        self.redo_ops.clear();
-        self.redo_strokes.clear();
-    }
-
     fn begin_stroke(&mut self) {
         // Pending model changes land first: a stroke must be judged by the model it is drawn on.
         self.step_params_change(true);
         self.settle_replay();
-        self.current = Some(CapturedStroke::default());
         if let Err(e) = self.session.begin_stroke() {
             self.last_error = Some(e.to_string());
         }
     }
 
-    fn end_stroke(&mut self) {
-        let before = self.session.history_depth().0;
+    /// Ends the stroke being drawn; true if it became a history entry.
+    fn end_stroke(&mut self) -> bool {
         let t0 = clock::now_ms();
-        let n0 = self.session.points().len();
-        self.session.end_stroke();
-        self.note_accepted(n0, t0);
-        let done = self.current.take();
-        if self.session.history_depth().0 > before {
-            self.push_op(AppOp::Stroke);
-            self.strokes.push(done.unwrap_or_default());
-        }
+        let end = self.session.end_stroke();
+        self.note_accepted(end.flushed, t0);
+        end.recorded
     }
 
     /// Offers one pen sample to the session (the GP learns at once).
     fn feed(&mut self, s: Sample) {
         let t0 = clock::now_ms();
-        let n0 = self.session.points().len();
-        if let Err(e) = self.session.push_sample(s.t, &s.x) {
+        let offered = self.session.push_sample(s.t, &s.x).unwrap_or_else(|e| {
             self.last_error = Some(e.to_string());
-        }
-        self.note_accepted(n0, t0);
+            Offered::default()
+        });
+        self.note_accepted(offered, t0);
     }
 
-    fn note_accepted(&mut self, n0: usize, t0: f64) {
+    /// Times the GP's share of the frame and the first selected sample (for the bench's latency).
+    fn note_accepted(&mut self, offered: Offered, t0: f64) {
         let now = clock::now_ms();
         self.gp_ms += now - t0;
-        let accepted =
-            self.session.points().get(n0..).map_or(0, |p| p.iter().filter(|p| p.decision.accepted).count());
+        let accepted = offered.accepted;
         if accepted > 0 {
             let (count, first) = self.accepted_at.unwrap_or((0, now));
             self.accepted_at = Some((count + accepted, first));
@@ -1080,17 +991,13 @@ impl GpmdsApp {
 
     /// Undoes the last stroke (or deletion / clear).
     pub fn undo(&mut self) {
-        if self.current.is_some() {
+        if self.session.stroke_active() {
             self.end_stroke();
         }
         self.settle_replay();
         if self.replays_live() {
-            match self.session.begin_undo() {
-                Ok(UndoStart::Done) => self.undone(),
-                Ok(UndoStart::Replay(replay)) => self.replay = Some(RunningReplay::new(*replay, After::Undo)),
-                Ok(UndoStart::Nothing) => {}
-                Err(e) => self.last_error = Some(e.to_string()),
-            }
+            let start = self.session.begin_undo();
+            self.undo_started(start);
             return;
         }
         match self.session.undo() {
@@ -1100,16 +1007,28 @@ impl GpmdsApp {
         }
     }
 
-    /// The app's side of an undo the session did: its mirror of the history steps back.
-    fn undone(&mut self) {
-        if let Some(op) = self.ops.pop() {
-            if op == AppOp::Stroke
-                && let Some(s) = self.strokes.pop()
-            {
-                self.redo_strokes.push(s);
-            }
-            self.redo_ops.push(op);
+    /// Takes back the stroke being drawn (a gesture that became a pan or a long-press); not redoable.
+    fn cancel_stroke(&mut self) {
+        self.settle_replay();
+        let start = self.session.cancel_stroke();
+        self.undo_started(start);
+        if !self.replays_live() {
+            self.settle_replay();
         }
+    }
+
+    /// Follows up an undo the session started: done, or a replay to step over frames.
+    fn undo_started(&mut self, start: crate::Result<UndoStart>) {
+        match start {
+            Ok(UndoStart::Done) => self.undone(),
+            Ok(UndoStart::Replay(replay)) => self.replay = Some(RunningReplay::new(*replay, After::Undo)),
+            Ok(UndoStart::Nothing) => {}
+            Err(e) => self.last_error = Some(e.to_string()),
+        }
+    }
+
+    /// The app's side of an undo the session did.
+    fn undone(&mut self) {
         self.picked = None;
         self.epoch += 1;
     }
@@ -1182,17 +1101,7 @@ impl GpmdsApp {
     pub fn redo(&mut self) {
         self.settle_replay();
         match self.session.redo() {
-            Ok(true) => {
-                if let Some(op) = self.redo_ops.pop() {
-                    if op == AppOp::Stroke
-                        && let Some(s) = self.redo_strokes.pop()
-                    {
-                        self.strokes.push(s);
-                    }
-                    self.ops.push(op);
-                }
-                self.epoch += 1;
-            }
+            Ok(true) => self.epoch += 1,
             Ok(false) => {}
             Err(e) => self.last_error = Some(e.to_string()),
         }
@@ -1200,27 +1109,13 @@ impl GpmdsApp {
 
     fn clear(&mut self) {
         self.settle_replay();
-        let mark = AppOp::Clear { strokes: self.strokes.len(), points: self.session.points().len() };
         match self.session.clear() {
             Ok(()) => {
-                self.push_op(mark);
                 self.picked = None;
                 self.epoch += 1;
             }
             Err(e) => self.last_error = Some(e.to_string()),
         }
-    }
-
-    /// Strokes and points before the last clear are hidden: `(strokes, points)` counts.
-    fn clear_mark(&self) -> (usize, usize) {
-        self.ops
-            .iter()
-            .rev()
-            .find_map(|op| match op {
-                AppOp::Clear { strokes, points } => Some((*strokes, *points)),
-                _ => None,
-            })
-            .unwrap_or((0, 0))
     }
 
     fn delete_picked(&mut self) {
@@ -1229,10 +1124,7 @@ impl GpmdsApp {
             return;
         };
         match self.session.delete_point(gp) {
-            Ok(()) => {
-                self.push_op(AppOp::Delete);
-                self.epoch += 1;
-            }
+            Ok(()) => self.epoch += 1,
             Err(e) => self.last_error = Some(e.to_string()),
         }
         self.picked = None;
@@ -1317,22 +1209,13 @@ impl GpmdsApp {
             self.begin_stroke();
         }
         for s in &input.samples {
-            if let Some(cur) = &mut self.current {
-                cur.samples.push(*s);
-            }
             self.feed(*s);
         }
         if input.stroke_cancelled {
-            self.end_stroke();
-            self.current = None;
-            self.undo();
-            self.redo_ops.clear();
-            self.redo_strokes.clear();
+            self.cancel_stroke();
         }
         if input.stroke_ended {
-            let before = self.ops.len();
-            self.end_stroke();
-            self.hint.seen |= self.ops.len() > before;
+            self.hint.seen |= self.end_stroke();
         }
         self.canvas_rect = Some(rect);
 
@@ -1423,8 +1306,8 @@ impl GpmdsApp {
         }
         self.parts.particles = lap.split();
 
-        let (stroke_from, point_from) = self.clear_mark();
-        for stroke in self.strokes.iter().skip(stroke_from).chain(self.current.as_ref()) {
+        let point_from = self.session.since_clear().points;
+        for stroke in self.strokes().iter().chain(self.session.active_stroke()) {
             paint_stroke(&painter, stroke, &to_screen);
         }
         if display.points {
@@ -1477,7 +1360,7 @@ impl GpmdsApp {
             && self.bench.is_none()
             && !capturing
             && self.strokes().is_empty()
-            && self.current.is_none();
+            && !self.session.stroke_active();
         if self.hint_visible {
             hint::paint(&painter, rect, palette::TEXT, palette::LEGEND_BG, palette::RAW);
         }
@@ -1526,7 +1409,7 @@ impl GpmdsApp {
     }
 
     fn pick(&self, p: Pos2, to_screen: &RectTransform) -> Option<usize> {
-        let from = self.clear_mark().1;
+        let from = self.session.since_clear().points;
         training::nearest(self.session.points(), from, p, to_screen, 8.0)
     }
 
@@ -1546,11 +1429,11 @@ impl GpmdsApp {
             painter.rect_filled(at.expand(4.0), 4.0, palette::LEGEND_BG);
             painter.galley(at.min, galley, palette::TEXT);
         }
-        if self.current.is_some() {
+        if self.session.stroke_active() {
             return;
         }
         let Some(p) = response.hover_pos() else { return };
-        let from = self.clear_mark().1;
+        let from = self.session.since_clear().points;
         let Some(i) = training::nearest(self.session.points(), from, p, to_screen, 8.0) else { return };
         let Some(rec) = self.session.points().get(i) else { return };
         training::tooltip(painter, rect, p, rec, palette::LEGEND_BG, palette::TEXT);
@@ -1566,8 +1449,8 @@ impl GpmdsApp {
     fn content_bounds(&self) -> WorldRect {
         let a = self.attractor().unwrap_or(self.controls.base.attractor);
         let mut b = WorldRect::from_center_half(a, [1.5, 1.5]);
-        for s in self.strokes().iter().flat_map(|s| &s.samples) {
-            b = b.union_point(s.x);
+        for x in self.strokes().iter().flat_map(|s| &s.samples).filter_map(|s| convert::planar(&s.x)) {
+            b = b.union_point(x);
         }
         if let Some((lo, hi)) = self.data.loaded.as_ref().map(|d| d.bounds()) {
             b = b.union_point(lo).union_point(hi);
@@ -1684,8 +1567,9 @@ fn session_section(ui: &mut Ui, seds_running: bool, note: Option<&str>) -> Sessi
 }
 
 /// A raw demonstration: green line with a soft glow.
-fn paint_stroke(painter: &egui::Painter, stroke: &CapturedStroke, to_screen: &RectTransform) {
-    let pts: Vec<Pos2> = stroke.samples.iter().map(|s| screen_of(to_screen, s.x)).collect();
+fn paint_stroke(painter: &egui::Painter, stroke: &PenStroke, to_screen: &RectTransform) {
+    let pts: Vec<Pos2> =
+        stroke.samples.iter().filter_map(|s| Some(screen_of(to_screen, convert::planar(&s.x)?))).collect();
     if pts.len() >= 2 {
         painter.add(Shape::line(pts.clone(), Stroke::new(7.0, palette::RAW.gamma_multiply(0.18))));
         painter.add(Shape::line(pts.clone(), Stroke::new(2.2, palette::RAW)));

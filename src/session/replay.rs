@@ -8,7 +8,7 @@
 //! bit for bit, however the work was split (tested in `src/session/tests.rs`). The session being
 //! replayed is not touched until then; a replay started before the session changed is refused.
 
-use super::{Applied, Operation, Session};
+use super::{Applied, Operation, PenStroke, Session};
 use crate::dynamics::BaseDynamics;
 use crate::error::Result;
 use crate::model::ModelSettings;
@@ -25,9 +25,11 @@ struct Stamp {
 #[derive(Debug, Clone)]
 pub struct Replay {
     fresh: Session,
-    /// The operations to replay, oldest first, and the finished session's redo stack.
+    /// The operations to replay, oldest first, their strokes' pen samples, and the finished session's
+    /// redo stack.
     ops: Vec<Operation>,
-    redo: Vec<Operation>,
+    strokes: Vec<PenStroke>,
+    redo: Vec<(Operation, PenStroke)>,
     next_op: usize,
     next_pair: usize,
     /// `(gp_len_before, points_before, pruned)` of the stroke being replayed.
@@ -54,14 +56,15 @@ impl Replay {
         from: &Session,
         base: BaseDynamics,
         settings: ModelSettings,
-        ops: Vec<Operation>,
-        redo: Vec<Operation>,
+        (ops, strokes): (Vec<Operation>, Vec<PenStroke>),
+        redo: Vec<(Operation, PenStroke)>,
     ) -> Result<Self> {
         let fresh = Session::new(base, settings, *from.demo.params())?;
         let total = ops.iter().map(|op| if let Operation::Stroke(p) = op { p.len().max(1) } else { 1 }).sum();
         Ok(Self {
             fresh,
             ops,
+            strokes,
             redo,
             next_op: 0,
             next_pair: 0,
@@ -124,6 +127,7 @@ impl Replay {
 
     fn into_session(mut self) -> Result<Session> {
         while !self.step(usize::MAX)? {}
+        self.fresh.strokes = self.strokes;
         self.fresh.redo = self.redo;
         Ok(self.fresh)
     }
@@ -134,8 +138,9 @@ impl Session {
         Stamp { revision: self.model.revision(), history: self.history.len(), redo: self.redo.len() }
     }
 
-    fn history_ops(&self) -> Vec<Operation> {
-        self.history.iter().map(|(op, _)| op.clone()).collect()
+    /// The history's operations and its strokes' pen samples (what a replay starts from).
+    fn history_ops(&self) -> (Vec<Operation>, Vec<PenStroke>) {
+        (self.history.iter().map(|(op, _)| op.clone()).collect(), self.strokes.clone())
     }
 
     /// Starts re-deriving every target over a new original system (the stepped form of
@@ -156,16 +161,33 @@ impl Session {
     /// Undoes the last operation at once if that is exact and cheap (a stroke the GP can drop),
     /// otherwise starts the replay of everything before it (the stepped form of [`Session::undo`]).
     pub fn begin_undo(&mut self) -> Result<UndoStart> {
+        self.begin_undo_keeping(true)
+    }
+
+    /// [`Session::begin_undo`]; the undone operation goes onto the redo stack only if `redoable`.
+    pub(super) fn begin_undo_keeping(&mut self, redoable: bool) -> Result<UndoStart> {
         self.end_stroke();
         let Some((_, applied)) = self.history.last() else { return Ok(UndoStart::Nothing) };
         if applied.truncatable {
             self.undo()?;
+            if !redoable {
+                self.redo.pop();
+            }
             return Ok(UndoStart::Done);
         }
-        let mut ops = self.history_ops();
+        let (mut ops, mut strokes) = self.history_ops();
         let mut redo = self.redo.clone();
-        redo.extend(ops.pop());
-        let replay = Replay::new(self, self.model.base().clone(), *self.model.settings(), ops, redo)?;
+        if let Some(op) = ops.pop() {
+            let pen = match op {
+                Operation::Stroke(_) => strokes.pop().unwrap_or_default(),
+                _ => PenStroke::default(),
+            };
+            if redoable {
+                redo.push((op, pen));
+            }
+        }
+        let (base, settings) = (self.model.base().clone(), *self.model.settings());
+        let replay = Replay::new(self, base, settings, (ops, strokes), redo)?;
         Ok(UndoStart::Replay(Box::new(replay)))
     }
 

@@ -227,3 +227,43 @@ fn a_replay_of_a_session_that_changed_since_is_refused() {
     assert!(s.begin_rejudge(bad).is_err());
     assert_eq!(fingerprint(&s), before);
 }
+
+#[test]
+fn strokes_keep_their_pen_samples_through_undo_redo_replay_and_clear() {
+    let mut s = session();
+    s.begin_stroke().unwrap();
+    let fed = s.push_sample(0.0, &[-0.6, 0.4]).unwrap();
+    assert_eq!(fed, Offered::default(), "one sample makes no pair yet");
+    for k in 1..50 {
+        s.push_sample(k as f64 / 60.0, &[-0.6 + 0.01 * k as f64, 0.4]).unwrap();
+    }
+    assert_eq!(s.active_stroke().map(|p| p.samples.len()), Some(50));
+    let end = s.end_stroke();
+    assert!(end.recorded);
+    assert_eq!(s.strokes().len(), 1);
+    let pen = s.strokes()[0].clone();
+    assert_eq!(pen.samples[3], PenSample { t: 3.0 / 60.0, x: vec![-0.57, 0.4] });
+    draw(&mut s, [0.5, -0.5], 2.0, 2.0);
+    s.delete_point(0).unwrap();
+    assert!(s.undo().unwrap(), "a deletion's undo replays");
+    assert_eq!(s.strokes()[0], pen, "the replay keeps the pen samples");
+    assert!(s.undo().unwrap() && s.redo().unwrap());
+    assert_eq!(s.strokes().len(), 2);
+    s.clear().unwrap();
+    assert_eq!(s.since_clear(), SinceClear { strokes: 2, points: s.points().len() });
+    draw(&mut s, [0.3, 0.6], -1.0, 4.0);
+    assert_eq!(s.strokes().len(), 3);
+    // A cancelled stroke is gone, and not redoable.
+    let depth = s.history_depth();
+    draw(&mut s, [-0.5, -0.6], 0.8, 6.0);
+    s.begin_stroke().unwrap();
+    for k in 0..30 {
+        s.push_sample(8.0 + k as f64 / 60.0, &[0.1 * k as f64 / 30.0, -0.2]).unwrap();
+    }
+    assert!(matches!(s.cancel_stroke().unwrap(), UndoStart::Done));
+    assert_eq!(s.history_depth(), (depth.0 + 1, 0));
+    // A loaded file draws its strokes through the training positions.
+    let back = Session::from_json(&s.to_json()).unwrap();
+    assert_eq!(back.strokes().len(), 4);
+    assert!(back.strokes()[0].samples.iter().all(|p| p.t == 0.0));
+}
