@@ -5,45 +5,40 @@
 use std::hint::black_box;
 
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
-use gpmds::app::bench::{Bench, BenchStep, DRAW_FRAMES, TARGET_SELECTED};
-use gpmds::app::canvas::WorldRect;
-use gpmds::app::controls::{BaseSettings, app_model_settings};
-use gpmds::app::render::{FieldKey, RenderCache};
 use gpmds::demonstration::DemoParams;
+use gpmds::draw_script::{DRAW_FRAMES, FillStrokes, TARGET_SELECTED, pen_sample};
+use gpmds::geometry::Rect;
+use gpmds::render::{FieldKey, RenderCache};
 use gpmds::session::Session;
+use gpmds::start::{BaseSettings, app_model_settings};
 
 /// What the browser bench shows: a 990 x 800 point canvas at about 235 points per world unit.
 const SCALE: f64 = 235.0;
-const VISIBLE: WorldRect = WorldRect { min: [-2.1, -1.7], max: [2.1, 1.7] };
+fn visible() -> Rect {
+    Rect::new([-2.1, -1.7], [2.1, 1.7]).unwrap_or_else(|e| unreachable!("{e}"))
+}
 
-/// The session at the start of the measured stroke, and the bench positioned there.
-fn filled() -> (Session, Bench) {
+/// The session at the start of the measured stroke.
+fn filled() -> Session {
     let base = BaseSettings::default().build().unwrap_or_else(|e| unreachable!("{e}"));
     let mut session = Session::new(base, app_model_settings(), DemoParams::default())
         .unwrap_or_else(|e| unreachable!("{e}"));
-    let mut bench = Bench::default();
-    loop {
-        match bench.tick(None, session.model().len()) {
-            BenchStep::Fill(strokes) => {
-                for pairs in strokes {
-                    let _ = session.add_pairs(pairs);
-                }
-            }
-            BenchStep::Begin => break,
-            _ => unreachable!("the bench fills, then begins"),
+    let mut fill = FillStrokes::default();
+    while let Some(strokes) = fill.next_batch(session.model().len()) {
+        for pairs in strokes {
+            let _ = session.add_pairs(pairs);
         }
     }
     assert!(session.model().len() >= TARGET_SELECTED);
-    (session, bench)
+    session
 }
 
 /// Replays the measured stroke; `rebuild` runs after every sample, as the app's frame does.
-fn replay(mut session: Session, mut bench: Bench, mut rebuild: impl FnMut(&Session)) -> usize {
+fn replay(mut session: Session, mut rebuild: impl FnMut(&Session)) -> usize {
     let _ = session.begin_stroke();
-    for _ in 0..DRAW_FRAMES {
-        if let BenchStep::Sample(t, x) = bench.tick(Some(1.0), session.model().len()) {
-            let _ = session.push_sample(t, &x);
-        }
+    for frame in 1..=DRAW_FRAMES {
+        let (t, x) = pen_sample(frame);
+        let _ = session.push_sample(t, &x);
         rebuild(&session);
     }
     session.model().len()
@@ -54,7 +49,7 @@ fn bench_draw(c: &mut Criterion) {
     let mut group = c.benchmark_group("draw_stroke_240_frames");
     group.sample_size(10);
     group.bench_function("gp_only", |b| {
-        b.iter_batched(|| start.clone(), |(s, bn)| replay(s, bn, |_| {}), BatchSize::LargeInput)
+        b.iter_batched(|| start.clone(), |s| replay(s, |_| {}), BatchSize::LargeInput)
     });
     let key =
         |s: &Session| FieldKey { epoch: 0, revision: s.model().revision(), spacing_px: 24.0, coarse: true };
@@ -63,9 +58,9 @@ fn bench_draw(c: &mut Criterion) {
     group.bench_function("gp_and_rebuild_every_frame", |b| {
         b.iter_batched(
             || start.clone(),
-            |(s, bn)| {
-                replay(s, bn, |s| {
-                    black_box(RenderCache::default().get(key(s), s.model(), VISIBLE, SCALE).lines.len());
+            |s| {
+                replay(s, |s| {
+                    black_box(RenderCache::default().get(key(s), s.model(), visible(), SCALE).lines.len());
                 })
             },
             BatchSize::LargeInput,
@@ -75,9 +70,9 @@ fn bench_draw(c: &mut Criterion) {
     group.bench_function("gp_and_render_cache", |b| {
         b.iter_batched(
             || (start.clone(), RenderCache::default()),
-            |((s, bn), mut cache)| {
-                replay(s, bn, |s| {
-                    black_box(cache.get(key(s), s.model(), VISIBLE, SCALE).lines.len());
+            |(s, mut cache)| {
+                replay(s, |s| {
+                    black_box(cache.get(key(s), s.model(), visible(), SCALE).lines.len());
                 })
             },
             BatchSize::LargeInput,

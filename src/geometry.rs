@@ -35,6 +35,9 @@ impl TryFrom<RectRaw> for Rect {
 }
 
 impl Rect {
+    /// The square `[-1, 1] x [-1, 1]`.
+    pub const UNIT: Rect = Rect { min: [-1.0, -1.0], max: [1.0, 1.0] };
+
     /// The rectangle with lower-left corner `min` and upper-right corner `max`.
     /// Errors: [`Error::NonFinite`] for a NaN/infinite coordinate, [`Error::OutOfRange`] unless
     /// `min[k] < max[k]` for both axes.
@@ -98,6 +101,40 @@ impl Rect {
     pub fn unlerp(&self, p: [f64; 2]) -> [f64; 2] {
         [(p[0] - self.min[0]) / self.width(), (p[1] - self.min[1]) / self.height()]
     }
+
+    /// The rectangle centred on `c` with half-extents `half` (both > 0). Errors as [`Rect::new`].
+    pub fn from_center_half(c: [f64; 2], half: [f64; 2]) -> Result<Self> {
+        Self::new([c[0] - half[0], c[1] - half[1]], [c[0] + half[0], c[1] + half[1]])
+    }
+
+    /// `[width, height]`.
+    pub fn size(&self) -> [f64; 2] {
+        [self.width(), self.height()]
+    }
+
+    /// Whether `other` lies entirely inside `self` (boundary included).
+    pub fn contains_rect(&self, other: &Rect) -> bool {
+        self.contains(other.min) && self.contains(other.max)
+    }
+
+    /// The smallest rectangle holding `self` and `p`; `self` if `p` is not finite.
+    pub fn union_point(self, p: [f64; 2]) -> Self {
+        if !p.iter().all(|v| v.is_finite()) {
+            return self;
+        }
+        let min = [self.min[0].min(p[0]), self.min[1].min(p[1])];
+        let max = [self.max[0].max(p[0]), self.max[1].max(p[1])];
+        Self::new(min, max).unwrap_or(self)
+    }
+
+    /// `self` grown by `frac` of its size on every side; `self` if that is not a valid rectangle
+    /// (e.g. `frac <= -0.5`).
+    pub fn expand(self, frac: f64) -> Self {
+        let [w, h] = self.size();
+        let min = [self.min[0] - frac * w, self.min[1] - frac * h];
+        let max = [self.max[0] + frac * w, self.max[1] + frac * h];
+        Self::new(min, max).unwrap_or(self)
+    }
 }
 
 /// Checks that a field is 2-D, as everything defined over a [`Rect`] requires.
@@ -130,6 +167,16 @@ mod tests {
         assert_eq!(p, [0.0, 2.75]);
         assert_eq!(r.unlerp(p), [0.25, 0.75]);
         assert!(!r.contains([f64::NAN, 2.5]));
+    }
+
+    #[test]
+    fn union_and_expand_stay_valid() {
+        let r = Rect::from_center_half([0.0, 0.0], [1.0, 0.5]).unwrap();
+        assert_eq!(r.union_point([3.0, -2.0]), Rect::new([-1.0, -2.0], [3.0, 0.5]).unwrap());
+        assert_eq!(r.union_point([f64::INFINITY, 0.0]), r);
+        assert_eq!(r.expand(0.25), Rect::new([-1.5, -0.75], [1.5, 0.75]).unwrap());
+        assert_eq!(r.expand(-1.0), r);
+        assert!(r.expand(0.1).contains_rect(&r) && !r.contains_rect(&r.expand(0.1)));
     }
 
     #[test]

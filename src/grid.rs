@@ -68,6 +68,14 @@ impl<T> Grid<T> {
         Self::new(rect, nx, ny, values)
     }
 
+    /// The 2 x 2 grid of `value` over `rect` (a constant field). O(1).
+    pub fn constant(rect: Rect, value: T) -> Self
+    where
+        T: Clone,
+    {
+        Self { nx: 2, ny: 2, rect, values: vec![value; 4] }
+    }
+
     /// Nodes along x.
     pub fn nx(&self) -> usize {
         self.nx

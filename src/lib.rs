@@ -69,9 +69,11 @@
 #[cfg(feature = "app")]
 pub mod app;
 pub mod cholesky;
+pub mod clock;
 pub mod convergence;
 pub mod demo_csv;
 pub mod demonstration;
+pub mod draw_script;
 pub mod dynamics;
 pub mod error;
 pub mod evaluation;
@@ -89,6 +91,7 @@ pub mod metrics;
 pub mod model;
 pub mod modulation;
 pub mod recorded;
+pub mod render;
 pub mod scaling;
 pub mod seds;
 pub mod selection;
@@ -96,5 +99,6 @@ pub mod session;
 pub mod share;
 pub mod spatial;
 pub mod stability;
+pub mod start;
 
 pub use error::{Error, Result};

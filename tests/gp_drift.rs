@@ -3,14 +3,13 @@
 //! (176 more adds), compared with the canonical back solve of the same factor and with an independent
 //! dense solve. The figures are quoted in the `gp` module docs and BENCHMARKS.md; run with
 //! `cargo test --release --test gp_drift -- --nocapture` to see them.
-#![cfg(feature = "app")]
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use gpmds::app::bench::{Bench, BenchStep, DRAW_FRAMES, TARGET_SELECTED};
-use gpmds::app::controls::{BaseSettings, app_model_settings};
 use gpmds::demonstration::DemoParams;
+use gpmds::draw_script::{DRAW_FRAMES, FillStrokes, TARGET_SELECTED, pen_sample};
 use gpmds::gp::GaussianProcess;
 use gpmds::session::Session;
+use gpmds::start::{BaseSettings, app_model_settings};
 use nalgebra::DMatrix;
 
 /// `(max |W - W_ref|, max |W_ref|)`.
@@ -82,8 +81,8 @@ fn canonical_vs_dense(gp: &GaussianProcess) -> f64 {
 fn rank_one_weights_stay_at_rounding_level_on_the_drawing_benchmark() {
     let base = BaseSettings::default().build().unwrap();
     let mut session = Session::new(base, app_model_settings(), DemoParams::default()).unwrap();
-    let mut bench = Bench::default();
-    while let BenchStep::Fill(strokes) = bench.tick(None, session.model().len()) {
+    let mut fill = FillStrokes::default();
+    while let Some(strokes) = fill.next_batch(session.model().len()) {
         for pairs in strokes {
             session.add_pairs(pairs).unwrap();
         }
@@ -95,11 +94,10 @@ fn rank_one_weights_stay_at_rounding_level_on_the_drawing_benchmark() {
 
     session.begin_stroke().unwrap();
     let mut worst_in_stroke = 0.0f64;
-    for frame in 0..DRAW_FRAMES {
-        if let BenchStep::Sample(t, x) = bench.tick(Some(1.0), session.model().len()) {
-            session.push_sample(t, &x).unwrap();
-        }
-        if frame % 4 == 3 {
+    for frame in 1..=DRAW_FRAMES {
+        let (t, x) = pen_sample(frame);
+        session.push_sample(t, &x).unwrap();
+        if frame % 4 == 0 {
             worst_in_stroke = worst_in_stroke.max(weight_drift(session.model().gp()));
         }
     }

@@ -6,7 +6,8 @@
 use egui::emath::RectTransform;
 use egui::{Align2, Color32, FontId, Painter, Rect, Stroke, pos2};
 
-use super::canvas::{WorldRect, screen_of};
+use super::canvas::screen_of;
+use crate::geometry;
 
 /// Desired distance between ticks, in screen points.
 const TARGET_SPACING: f64 = 90.0;
@@ -51,7 +52,7 @@ pub struct AxesStyle {
 pub fn paint(
     painter: &Painter,
     rect: Rect,
-    visible: WorldRect,
+    visible: geometry::Rect,
     scale: f64,
     to_screen: &RectTransform,
     style: AxesStyle,
@@ -60,7 +61,7 @@ pub fn paint(
         return;
     };
     let font = FontId::proportional(11.0);
-    for x in ticks(visible.min[0], visible.max[0], step) {
+    for x in ticks(visible.min()[0], visible.max()[0], step) {
         let sx = screen_of(to_screen, [x, 0.0]).x;
         let colour = if x == 0.0 { style.axis } else { style.grid };
         painter.line_segment([pos2(sx, rect.top()), pos2(sx, rect.bottom())], Stroke::new(1.0, colour));
@@ -72,7 +73,7 @@ pub fn paint(
             style.text,
         );
     }
-    for y in ticks(visible.min[1], visible.max[1], step) {
+    for y in ticks(visible.min()[1], visible.max()[1], step) {
         let sy = screen_of(to_screen, [0.0, y]).y;
         let colour = if y == 0.0 { style.axis } else { style.grid };
         painter.line_segment([pos2(rect.left(), sy), pos2(rect.right(), sy)], Stroke::new(1.0, colour));

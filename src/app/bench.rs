@@ -19,18 +19,12 @@
 //! time from the last change to it (`exact_after_ms`).
 
 use crate::demonstration::TrainingPair;
+pub use crate::draw_script::{DRAW_FRAMES, TARGET_SELECTED};
+use crate::draw_script::{FillStrokes, pen_sample};
 
 use super::frame_parts::{FrameParts, PartsSummary};
 use super::status::{BenchReport, FrameTimes, percentile};
 
-/// Selected points to reach before the measured stroke.
-pub const TARGET_SELECTED: usize = 1000;
-/// Measured frames (one pen sample each); the warm-up stroke has as many.
-pub const DRAW_FRAMES: usize = 240;
-/// Fill strokes per frame.
-const FILL_PER_FRAME: usize = 3;
-/// Give up filling after this many strokes.
-const MAX_FILL_STROKES: usize = 800;
 /// Slider changes of the slider bench (one per frame).
 pub const SLIDE_FRAMES: usize = 90;
 /// The settle phase gives up after this many frames.
@@ -102,7 +96,7 @@ pub struct Bench {
     changed_ms: f64,
     /// The length scale when the slide began.
     slide_from: f64,
-    fill_strokes: usize,
+    fill: FillStrokes,
     /// Pen samples fed so far in the current stroke (warm-up or measured).
     draw_frame: usize,
     /// CPU time of each warm-up frame.
@@ -119,7 +113,6 @@ pub struct Bench {
     /// CPU time of each measured frame, in the same order.
     cpu: Vec<f32>,
     report: BenchReport,
-    rng: u64,
 }
 
 impl Default for Bench {
@@ -131,7 +124,7 @@ impl Default for Bench {
             now_ms: 0.0,
             changed_ms: 0.0,
             slide_from: 0.0,
-            fill_strokes: 0,
+            fill: FillStrokes::default(),
             draw_frame: 0,
             warm_cpu: Vec::with_capacity(DRAW_FRAMES + 8),
             settle_cpu: Vec::new(),
@@ -141,14 +134,8 @@ impl Default for Bench {
             starts: Vec::with_capacity(DRAW_FRAMES + 8),
             cpu: Vec::with_capacity(DRAW_FRAMES + 8),
             report: BenchReport { kind: "draw", phase: "fill", ..BenchReport::default() },
-            rng: 0x2545_F491_4F6C_DD1D,
         }
     }
-}
-
-/// The measured pen path at time `t` (seconds): a Lissajous curve over the central view.
-pub fn pen_at(t: f64) -> [f64; 2] {
-    [1.3 * (0.9 * t).sin(), 0.9 * (1.4 * t + 0.5).sin()]
 }
 
 impl Bench {
@@ -168,59 +155,32 @@ impl Bench {
         self.now_ms = now_ms;
     }
 
-    fn uniform(&mut self) -> f64 {
-        self.rng ^= self.rng << 13;
-        self.rng ^= self.rng >> 7;
-        self.rng ^= self.rng << 17;
-        (self.rng >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    /// A curved synthetic demonstration of 40 pairs in `[-1.9, 1.9] x [-1.3, 1.3]`, away from the
-    /// attractor at the origin, moving at 0.8 units/s along its own tangent.
-    fn fill_stroke(&mut self) -> Vec<TrainingPair> {
-        let (mut c, heading, turn) = loop {
-            let c = [-1.9 + 3.8 * self.uniform(), -1.3 + 2.6 * self.uniform()];
-            if c[0].hypot(c[1]) > 0.4 {
-                break (c, std::f64::consts::TAU * self.uniform(), 3.0 * (self.uniform() - 0.5));
-            }
-        };
-        let mut out = Vec::with_capacity(40);
-        for k in 0..40 {
-            let a = heading + turn * f64::from(k) / 40.0;
-            let d = [a.cos(), a.sin()];
-            c = [c[0] + 0.015 * d[0], c[1] + 0.015 * d[1]];
-            out.push(TrainingPair { x: c.to_vec(), xdot: vec![0.8 * d[0], 0.8 * d[1]] });
-        }
-        out
-    }
-
     /// The step for this frame. `cpu_ms` is the previous frame's CPU time, `selected` the GP size.
     pub fn tick(&mut self, cpu_ms: Option<f32>, selected: usize) -> BenchStep {
         self.measuring = false;
         match self.report.phase {
             "fill" => {
-                if selected >= TARGET_SELECTED || self.fill_strokes >= MAX_FILL_STROKES {
-                    self.report.selected = selected;
-                    match self.kind {
-                        BenchKind::Slider => {
-                            self.report.phase = "slide";
-                            self.slide_from = self.length_scale;
-                            self.draw_frame = 0;
-                            return BenchStep::Idle;
-                        }
-                        BenchKind::Rejudge => {
-                            self.report.phase = "settle";
-                            self.draw_frame = 0;
-                            self.changed_ms = self.now_ms;
-                            return BenchStep::Rejudge;
-                        }
-                        BenchKind::Draw => {}
-                    }
-                    self.report.phase = "warm";
-                    return BenchStep::Begin;
+                if let Some(strokes) = self.fill.next_batch(selected) {
+                    return BenchStep::Fill(strokes);
                 }
-                self.fill_strokes += FILL_PER_FRAME;
-                BenchStep::Fill((0..FILL_PER_FRAME).map(|_| self.fill_stroke()).collect())
+                self.report.selected = selected;
+                match self.kind {
+                    BenchKind::Slider => {
+                        self.report.phase = "slide";
+                        self.slide_from = self.length_scale;
+                        self.draw_frame = 0;
+                        return BenchStep::Idle;
+                    }
+                    BenchKind::Rejudge => {
+                        self.report.phase = "settle";
+                        self.draw_frame = 0;
+                        self.changed_ms = self.now_ms;
+                        return BenchStep::Rejudge;
+                    }
+                    BenchKind::Draw => {}
+                }
+                self.report.phase = "warm";
+                BenchStep::Begin
             }
             "warm" => match self.stroke_step(cpu_ms, false) {
                 Some(step) => step,
@@ -295,8 +255,8 @@ impl Bench {
             return None;
         }
         self.measuring = measured;
-        let t = self.draw_frame as f64 / 60.0;
-        Some(BenchStep::Sample(t, pen_at(t)))
+        let (t, x) = pen_sample(self.draw_frame);
+        Some(BenchStep::Sample(t, x))
     }
 
     /// Records that `accepted` points entered the GP this frame and the field was rebuilt `ms` after
@@ -309,7 +269,7 @@ impl Bench {
     }
 
     /// Records where this frame's update time went and when the update began (`start_ms`, on
-    /// [`super::clock::now_ms`]), if it fed a sample of the measured stroke (then its CPU time arrives
+    /// [`crate::clock::now_ms`]), if it fed a sample of the measured stroke (then its CPU time arrives
     /// with the next tick, so the i-th parts and the i-th CPU time are one frame's).
     pub fn record_parts(&mut self, parts: FrameParts, start_ms: f64) {
         if self.measuring {
@@ -391,6 +351,7 @@ impl Bench {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::draw_script::FILL_PER_FRAME;
 
     #[test]
     fn the_slider_bench_fills_drags_the_length_scale_then_waits_for_the_exact_model() {

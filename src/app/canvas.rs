@@ -9,6 +9,7 @@ use egui::emath::RectTransform;
 use egui::{Event, PointerButton, Pos2, Rect, Response, Sense, Ui, Vec2};
 
 use super::convert::{to_pos2, to_world};
+use crate::geometry;
 
 /// Smallest and largest scale (points per world unit) the view allows; keeps f32 screen maths exact
 /// enough and the streamline density bounded.
@@ -23,54 +24,6 @@ pub const LONG_PRESS_S: f64 = 0.5;
 
 /// How far (points) a long-press may wander; egui starts a drag at 6 points.
 const LONG_PRESS_SLOP: f32 = 6.0;
-
-/// An axis-aligned world rectangle (`min` <= `max` componentwise).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct WorldRect {
-    /// Lower-left corner.
-    pub min: [f64; 2],
-    /// Upper-right corner.
-    pub max: [f64; 2],
-}
-
-impl WorldRect {
-    /// The rectangle centred on `c` with half-extents `h`.
-    pub fn from_center_half(c: [f64; 2], h: [f64; 2]) -> Self {
-        Self { min: [c[0] - h[0], c[1] - h[1]], max: [c[0] + h[0], c[1] + h[1]] }
-    }
-
-    /// Width and height.
-    pub fn size(&self) -> [f64; 2] {
-        [self.max[0] - self.min[0], self.max[1] - self.min[1]]
-    }
-
-    /// Whether `p` lies inside (closed).
-    pub fn contains(&self, p: [f64; 2]) -> bool {
-        (self.min[0]..=self.max[0]).contains(&p[0]) && (self.min[1]..=self.max[1]).contains(&p[1])
-    }
-
-    /// Whether `other` lies entirely inside `self`.
-    pub fn contains_rect(&self, other: &WorldRect) -> bool {
-        self.contains(other.min) && self.contains(other.max)
-    }
-
-    /// The smallest rectangle holding `self` and `p`.
-    pub fn union_point(self, p: [f64; 2]) -> Self {
-        Self {
-            min: [self.min[0].min(p[0]), self.min[1].min(p[1])],
-            max: [self.max[0].max(p[0]), self.max[1].max(p[1])],
-        }
-    }
-
-    /// `self` grown by `frac` of its size on every side.
-    pub fn expand(self, frac: f64) -> Self {
-        let [w, h] = self.size();
-        Self {
-            min: [self.min[0] - frac * w, self.min[1] - frac * h],
-            max: [self.max[0] + frac * w, self.max[1] + frac * h],
-        }
-    }
-}
 
 /// Centre and zoom of the canvas. The screen rectangle is supplied per frame (it follows the window).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -88,11 +41,14 @@ impl Default for View {
 }
 
 impl View {
-    /// The world rectangle visible in `screen`. O(1).
-    pub fn visible(&self, screen: Rect) -> WorldRect {
+    /// The world rectangle visible in `screen` (a unit square about the centre while `screen` is
+    /// empty). O(1).
+    pub fn visible(&self, screen: Rect) -> geometry::Rect {
         let h =
             [f64::from(screen.width()) / (2.0 * self.scale), f64::from(screen.height()) / (2.0 * self.scale)];
-        WorldRect::from_center_half(self.center, h)
+        geometry::Rect::from_center_half(self.center, h)
+            .or_else(|_| geometry::Rect::centered(self.center, 1.0))
+            .unwrap_or(geometry::Rect::UNIT)
     }
 
     /// World -> screen: `screen = to.min + (w - from.min) * to.size / from.size` with the source
@@ -100,7 +56,8 @@ impl View {
     /// The inverse (screen -> world) is `.inverse()`. O(1).
     pub fn to_screen(&self, screen: Rect) -> RectTransform {
         let v = self.visible(screen);
-        let from = Rect::from_min_max(to_pos2([v.min[0], v.max[1]]), to_pos2([v.max[0], v.min[1]]));
+        let (min, max) = (v.min(), v.max());
+        let from = Rect::from_min_max(to_pos2([min[0], max[1]]), to_pos2([max[0], min[1]]));
         RectTransform::from_to(from, screen)
     }
 
@@ -125,7 +82,7 @@ impl View {
 
     /// Centres `bounds` in `screen` and picks the largest scale that shows all of it inside a margin of
     /// `margin` points on every side.
-    pub fn fit(&mut self, screen: Rect, bounds: WorldRect, margin: f32) {
+    pub fn fit(&mut self, screen: Rect, bounds: geometry::Rect, margin: f32) {
         let [w, h] = bounds.size();
         let avail = [
             f64::from((screen.width() - 2.0 * margin).max(1.0)),
@@ -133,7 +90,7 @@ impl View {
         ];
         let scale = (avail[0] / w.max(1e-9)).min(avail[1] / h.max(1e-9));
         self.scale = scale.clamp(SCALE_RANGE.0, SCALE_RANGE.1);
-        self.center = [0.5 * (bounds.min[0] + bounds.max[0]), 0.5 * (bounds.min[1] + bounds.max[1])];
+        self.center = bounds.center();
     }
 }
 
@@ -386,7 +343,7 @@ mod tests {
         assert!((before[0] - after[0]).abs() < 1e-4 && (before[1] - after[1]).abs() < 1e-4);
         assert_eq!(view.scale, 125.0);
 
-        let bounds = WorldRect { min: [-3.0, -1.0], max: [5.0, 1.0] };
+        let bounds = geometry::Rect::new([-3.0, -1.0], [5.0, 1.0]).unwrap();
         view.fit(screen(), bounds, 20.0);
         assert!(view.visible(screen()).contains_rect(&bounds));
         assert!((view.scale - 360.0 / 8.0).abs() < 1e-9);

@@ -26,11 +26,11 @@ use crate::convergence::{
     base_time_scale,
 };
 use crate::dynamics::BaseDynamics;
-use crate::geometry::Rect as WorldBox;
 
-use super::canvas::{WorldRect, screen_of};
-use super::clock;
-use super::render::GridField;
+use super::canvas::screen_of;
+use crate::clock;
+use crate::geometry;
+use crate::render::GridField;
 
 /// Side of a cell in screen points.
 pub const CELL_PX: f64 = 20.0;
@@ -129,7 +129,7 @@ impl ConvergenceLayer {
         stamp: u64,
         field: &GridField<'_>,
         base: &BaseDynamics,
-        visible: WorldRect,
+        visible: geometry::Rect,
         scale: f64,
         blend_inner: f64,
         drawing: bool,
@@ -138,7 +138,7 @@ impl ConvergenceLayer {
         if drawing {
             return false;
         }
-        let view = [visible.min[0], visible.min[1], visible.max[0], visible.max[1]].map(f64::to_bits);
+        let view = [visible.min()[0], visible.min()[1], visible.max()[0], visible.max()[1]].map(f64::to_bits);
         let key = PassKey { stamp, view };
         if self.tracker.needs(&key) {
             match Self::job(base, visible, scale, blend_inner) {
@@ -171,11 +171,11 @@ impl ConvergenceLayer {
     /// A job over `visible` with cells of about [`CELL_PX`] points.
     fn job(
         base: &BaseDynamics,
-        visible: WorldRect,
+        visible: geometry::Rect,
         scale: f64,
         blend_inner: f64,
     ) -> crate::Result<ConvergenceJob> {
-        let rect = WorldBox::new(visible.min, visible.max)?;
+        let rect = visible;
         let [w, h] = visible.size();
         let cells = |len: f64| ((len * scale / CELL_PX).round() as usize).clamp(1, MAX_CELLS);
         let (nx, ny) = (cells(w), cells(h));

@@ -6,8 +6,8 @@
 
 use serde::Serialize;
 
-use super::clock;
 use super::status::nearest_rank;
+use crate::clock;
 
 /// Wall time (ms) of the parts of one frame's update. `update` is the whole update; the other parts
 /// are disjoint pieces of it, and `update` minus their sum is everything unlisted (egui layout,

@@ -8,7 +8,6 @@
 mod axes;
 pub mod bench;
 pub mod canvas;
-mod clock;
 mod colormap;
 pub mod controls;
 pub mod convergence;
@@ -21,13 +20,12 @@ mod help;
 pub mod hint;
 pub mod layout;
 mod legend;
-mod live_means;
 mod params_change;
 mod particles;
 pub mod picture;
-pub mod render;
 mod replay_job;
 pub mod status;
+mod streamlines;
 mod training;
 mod trajectories;
 #[cfg(target_arch = "wasm32")]
@@ -49,17 +47,20 @@ use crate::session::{Offered, Operation, PenStroke, Session, UndoStart};
 use egui::emath::RectTransform;
 use egui::{Align2, Color32, FontId, Key, Modifiers, Pos2, Rect, Shape, Stroke, Ui};
 
+use crate::clock;
+use crate::geometry;
+use crate::render::{FieldKey, RenderCache};
 use bench::{Bench, BenchKind, BenchStep};
-use canvas::{CanvasInteraction, Sample, View, WorldRect, screen_of};
+use canvas::{CanvasInteraction, Sample, View, screen_of};
 use controls::{Changes, Controls, FitProgress, Mode, ModelSliders, PanelInfo, app_model_settings};
 use convergence::ConvergenceLayer;
 use frame_parts::{FrameParts, Lap};
 use heatmap::HeatTexture;
 use params_change::{LiveParams, Step as ParamsStep};
 use particles::{MAX_PARTICLES, Particles};
-use render::{FieldKey, LineStyle, RenderCache};
 use replay_job::{After, Outcome, RunningReplay};
 use status::{FrameTimes, StatusReport, WidgetRects};
+use streamlines::LineStyle;
 use trajectories::{MAX_TRAJECTORIES, Trajectory};
 
 use demos::{DemosAction, DemosState};
@@ -1277,13 +1278,13 @@ impl GpmdsApp {
         }
         if display.original_overlay {
             let style = LineStyle { width: 1.0, colour: palette::ORIGINAL, arrows: None };
-            render::paint_streamlines(&painter, self.cache.base_lines(), &to_screen, style);
+            streamlines::paint_streamlines(&painter, self.cache.base_lines(), &to_screen, style);
         }
         let arrows =
             display.arrows.then(|| (4.0 * display.spacing_px / (0.25 * display.spacing_px)) as usize);
         let style = LineStyle { width: display.line_width, colour: palette::LINE, arrows };
         self.parts.heat = lap.split();
-        render::paint_streamlines(&painter, &data.lines, &to_screen, style);
+        streamlines::paint_streamlines(&painter, &data.lines, &to_screen, style);
         if let Some(demos) = &self.data.loaded {
             demos.paint(&painter, |w| screen_of(&to_screen, w));
         }
@@ -1446,9 +1447,9 @@ impl GpmdsApp {
     }
 
     /// World box around the attractor (+-1.5) and every stroke sample.
-    fn content_bounds(&self) -> WorldRect {
+    fn content_bounds(&self) -> geometry::Rect {
         let a = self.attractor().unwrap_or(self.controls.base.attractor);
-        let mut b = WorldRect::from_center_half(a, [1.5, 1.5]);
+        let mut b = geometry::Rect::from_center_half(a, [1.5, 1.5]).unwrap_or(geometry::Rect::UNIT);
         for x in self.strokes().iter().flat_map(|s| &s.samples).filter_map(|s| convert::planar(&s.x)) {
             b = b.union_point(x);
         }

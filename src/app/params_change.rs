@@ -12,7 +12,7 @@ use crate::error::{Error, Result};
 use crate::gp::GpParams;
 use crate::model::{GpMds, GpParamsJob};
 
-use super::clock;
+use crate::clock;
 
 /// Models with fewer training points are refactored at once (a few milliseconds at most).
 pub const LIVE_MIN_POINTS: usize = 300;

@@ -1,6 +1,6 @@
 //! Animated particles flowing along the reshaped field (a fieldplay-like look).
 //!
-//! Each particle is advected with explicit Euler steps on the cached [`GridField`](super::render::GridField)
+//! Each particle is advected with explicit Euler steps on the cached [`GridField`](crate::render::GridField)
 //! (O(1) per step, whatever M is), lives a random number of frames, and is drawn as a short streak
 //! `x -> x - v tau` that fades in and out with its age. Respawn positions come from a small
 //! deterministic xorshift generator, so runs are reproducible.
@@ -10,7 +10,8 @@ use egui::{Color32, Painter, Shape, Stroke};
 
 use crate::dynamics::Dynamics;
 
-use super::canvas::{WorldRect, screen_of};
+use super::canvas::screen_of;
+use crate::geometry;
 
 /// Most particles (density 1).
 pub const MAX_PARTICLES: usize = 4000;
@@ -46,10 +47,10 @@ impl Particles {
         (self.rng.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
     }
 
-    fn spawn(&mut self, area: &WorldRect) -> Particle {
+    fn spawn(&mut self, area: &geometry::Rect) -> Particle {
         let [w, h] = area.size();
         let (u, v, l) = (self.next(), self.next(), self.next());
-        Particle { x: [area.min[0] + u * w, area.min[1] + v * h], age: 0, life: 40 + (l * 80.0) as u32 }
+        Particle { x: [area.min()[0] + u * w, area.min()[1] + v * h], age: 0, life: 40 + (l * 80.0) as u32 }
     }
 
     /// Number of live particles.
@@ -59,7 +60,7 @@ impl Particles {
     }
 
     /// Keeps `count` particles inside `area` and advances them by `dt` seconds on `field`. O(count).
-    pub fn step(&mut self, field: &dyn Dynamics, area: &WorldRect, count: usize, dt: f64) {
+    pub fn step(&mut self, field: &dyn Dynamics, area: &geometry::Rect, count: usize, dt: f64) {
         let count = count.min(MAX_PARTICLES);
         self.items.truncate(count);
         while self.items.len() < count {
@@ -102,7 +103,7 @@ mod tests {
     #[test]
     fn particles_stay_inside_and_follow_the_flow() {
         let sys = LinearDynamics::planar(1.0, 0.0, [0.0, 0.0]).unwrap();
-        let area = WorldRect { min: [-1.0, -1.0], max: [1.0, 1.0] };
+        let area = geometry::Rect::UNIT;
         let mut ps = Particles::default();
         ps.step(&sys, &area, 100, 0.0);
         assert_eq!(ps.len(), 100);

@@ -13,8 +13,8 @@ use crate::error::Result;
 use crate::model::GpMds;
 use crate::session::{Replay, Session};
 
-use super::clock;
 use super::controls::BaseSettings;
+use crate::clock;
 
 /// Models with fewer points replay at once.
 pub const LIVE_MIN_POINTS: usize = 300;

@@ -1,7 +1,7 @@
-//! A monotonic millisecond clock for in-app timings (GP update, render rebuild, bench).
+//! A monotonic millisecond clock for timings the app reports (GP update, render rebuild, bench) and
+//! per-frame work budgets. Nothing numeric depends on it.
 //!
-//! Native: `std::time::Instant` since the first call. Web: `performance.now()` (the core never uses
-//! a clock; only the app measures itself).
+//! Native: `std::time::Instant` since the first call. Web: `performance.now()`.
 
 /// Milliseconds since an arbitrary fixed origin; non-decreasing. O(1).
 #[cfg(not(target_arch = "wasm32"))]

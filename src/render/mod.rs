@@ -10,16 +10,18 @@
 //! the grid is coarse ([`COARSE_NODE_PX`]) so each accepted point is reflected within the frame; the
 //! fine grid follows once the pen lifts (progressive refinement).
 
-use crate::dynamics::{BaseDynamics, Dynamics};
+use crate::clock;
+use crate::dynamics::{BaseDynamics, Dynamics as _};
 use crate::field::{ChangedCells, SpacingParams, Streamline, evenly_spaced_streamlines, respace_streamlines};
 use crate::geometry::Rect;
+use crate::grid::Grid;
 use crate::model::{GpMds, ModulationGrid};
 
-use super::live_means::LiveMeans;
-use egui::emath::RectTransform;
-use egui::{Color32, Painter, Pos2, Shape, Stroke, Vec2};
+pub mod grid_field;
+pub mod live_means;
 
-use super::canvas::{WorldRect, screen_of};
+pub use grid_field::{GridField, modulation_gains};
+use live_means::LiveMeans;
 
 /// Zoom ratio (either way) beyond which render data is rebuilt at the new density.
 const REZOOM: f64 = 1.6;
@@ -56,103 +58,16 @@ pub struct FieldKey {
     pub coarse: bool,
 }
 
-/// The reshaped field evaluated from a [`ModulationGrid`]: `xdot = M(x) f(x)` with the exact original
-/// dynamics `f` and `M` interpolated bilinearly between grid nodes; `M = I` outside the grid. O(1) per
-/// evaluation, no trigonometry (the tracer calls it ~5 times per streamline point).
-///
-/// `M` is interpolated through its gain `g = (1 + kappa) (cos phi, sin phi)`, `M = [[g0, -g1], [g1, g0]]`
-/// (see [`modulation_gains`]); at the nodes this is exactly the model's `(1 + kappa) R(phi)`.
-#[derive(Debug, Clone, Copy)]
-pub struct GridField<'a> {
-    /// Original dynamics `f`.
-    pub base: &'a BaseDynamics,
-    /// Effective modulation on the grid.
-    pub grid: &'a ModulationGrid,
-    /// [`modulation_gains`] of `grid`, same node order.
-    pub gains: &'a [[f64; 2]],
-}
-
-/// Per-node gain `(1 + kappa) (cos phi, sin phi)` of `grid`'s modulation, row-major like its columns.
-/// O(nodes).
-pub fn modulation_gains(grid: &ModulationGrid) -> Vec<[f64; 2]> {
-    grid.phi
-        .iter()
-        .zip(&grid.kappa)
-        .map(|(&phi, &kappa)| {
-            let (s, c) = phi.sin_cos();
-            [(1.0 + kappa) * c, (1.0 + kappa) * s]
-        })
-        .collect()
-}
-
-/// Bilinear cell and weights of `x` on `g`'s nodes: `(k, fu, fv)` with `k` the lower-left node index;
-/// `None` outside the grid.
-fn cell(g: &ModulationGrid, x: [f64; 2]) -> Option<(usize, f64, f64)> {
-    let u = (x[0] - g.origin[0]) / g.step[0];
-    let v = (x[1] - g.origin[1]) / g.step[1];
-    if !(u >= 0.0 && v >= 0.0 && u <= (g.nx - 1) as f64 && v <= (g.ny - 1) as f64) {
-        return None;
-    }
-    let (i, j) = ((u as usize).min(g.nx.saturating_sub(2)), (v as usize).min(g.ny.saturating_sub(2)));
-    Some((j * g.nx + i, u - i as f64, v - j as f64))
-}
-
-impl GridField<'_> {
-    /// Bilinear `(phi, kappa, influence)` at `x`; zeros outside the grid. O(1).
-    pub fn theta(&self, x: [f64; 2]) -> [f64; 3] {
-        let g = self.grid;
-        let Some((k, fu, fv)) = cell(g, x) else { return [0.0; 3] };
-        let at = |c: &[f64], k: usize| c.get(k).copied().unwrap_or(0.0);
-        let lerp = |c: &[f64]| {
-            let a = at(c, k) + fu * (at(c, k + 1) - at(c, k));
-            let b = at(c, k + g.nx) + fu * (at(c, k + g.nx + 1) - at(c, k + g.nx));
-            a + fv * (b - a)
-        };
-        [lerp(&g.phi), lerp(&g.kappa), lerp(&g.influence)]
-    }
-
-    /// Bilinear gain at `x`; `(1, 0)` (identity) outside the grid. O(1).
-    pub fn gain(&self, x: [f64; 2]) -> [f64; 2] {
-        let g = self.grid;
-        let Some((k, fu, fv)) = cell(g, x) else { return [1.0, 0.0] };
-        let at = |k: usize| self.gains.get(k).copied().unwrap_or([1.0, 0.0]);
-        let (a0, a1, b0, b1) = (at(k), at(k + 1), at(k + g.nx), at(k + g.nx + 1));
-        std::array::from_fn(|c| {
-            let a = a0[c] + fu * (a1[c] - a0[c]);
-            let b = b0[c] + fu * (b1[c] - b0[c]);
-            a + fv * (b - a)
-        })
-    }
-}
-
-impl Dynamics for GridField<'_> {
-    fn dim(&self) -> usize {
-        2
-    }
-
-    fn attractor(&self) -> &[f64] {
-        self.base.attractor()
-    }
-
-    fn velocity_into(&self, x: &[f64], out: &mut [f64]) {
-        let mut f = [0.0; 2];
-        self.base.velocity_into(x, &mut f);
-        let (Some(&x0), Some(&x1)) = (x.first(), x.get(1)) else { return };
-        let [c, s] = self.gain([x0, x1]);
-        out[..2].copy_from_slice(&[c * f[0] - s * f[1], s * f[0] + c * f[1]]);
-    }
-}
-
 /// Cached render data of the reshaped flow.
 #[derive(Debug, Clone)]
 pub struct FieldData {
     key: FieldKey,
-    domain: WorldRect,
+    domain: Rect,
     scale: f64,
     /// Effective modulation on the grid over `domain`.
     pub grid: ModulationGrid,
     /// [`modulation_gains`] of `grid`.
-    pub gains: Vec<[f64; 2]>,
+    pub gains: Grid<[f64; 2]>,
     /// Streamlines of the reshaped flow.
     pub lines: Vec<Streamline>,
     /// Wall time of the last rebuild (ms): grid plus streamlines.
@@ -176,7 +91,7 @@ impl FieldData {
 
     /// The reshaped field on this data's grid over the original dynamics `base`.
     pub fn field<'a>(&'a self, base: &'a BaseDynamics) -> GridField<'a> {
-        GridField { base, grid: &self.grid, gains: &self.gains }
+        GridField { base, gains: &self.gains }
     }
 }
 
@@ -184,12 +99,12 @@ impl FieldData {
 #[derive(Debug, Default)]
 pub struct RenderCache {
     data: Option<FieldData>,
-    base_lines: Option<(u64, f32, WorldRect, f64, Vec<Streamline>)>,
+    base_lines: Option<(u64, f32, Rect, f64, Vec<Streamline>)>,
     rebuilds: u64,
-    fresh: bool,
+    rebuilt_last: bool,
 }
 
-fn stale(key_eq: bool, domain: &WorldRect, scale: f64, visible: &WorldRect, now: f64) -> bool {
+fn stale(key_eq: bool, domain: &Rect, scale: f64, visible: &Rect, now: f64) -> bool {
     !(key_eq && domain.contains_rect(visible) && (scale / now).max(now / scale) < REZOOM)
 }
 
@@ -223,8 +138,9 @@ fn zero_grid(origin: [f64; 2], step: [f64; 2], nx: usize, ny: usize) -> Modulati
     ModulationGrid { nx, ny, origin, step, phi: vec![0.0; n], kappa: vec![0.0; n], influence: vec![0.0; n] }
 }
 
-fn core_rect(r: &WorldRect) -> Option<Rect> {
-    Rect::new(r.min, r.max).ok()
+/// The gains of `grid`, or the identity over `domain` when the grid is degenerate.
+fn gains_of(grid: &ModulationGrid, domain: Rect) -> Grid<[f64; 2]> {
+    modulation_gains(grid).unwrap_or_else(|_| Grid::constant(domain, [1.0, 0.0]))
 }
 
 /// Streamline settings starting at `seeds` (none: the rect centre for a full build; a respace seeds
@@ -243,16 +159,16 @@ impl RenderCache {
     /// ([`crate::field::respace_streamlines`]); otherwise everything is rebuilt. Cost: the modulation
     /// grid (see the module docs) plus O(area / (d_sep step)) O(1) field evaluations for a rebuild, that
     /// work restricted to the changed cells for a respace; O(1) when fresh.
-    pub fn get(&mut self, key: FieldKey, model: &GpMds, visible: WorldRect, scale: f64) -> &FieldData {
+    pub fn get(&mut self, key: FieldKey, model: &GpMds, visible: Rect, scale: f64) -> &FieldData {
         let fits = |d: &FieldData| !stale(true, &d.domain, d.scale, &visible, scale);
-        let (fresh, respace) = match &self.data {
+        let (up_to_date, respace) = match &self.data {
             Some(d) if fits(d) && d.key == key => (true, false),
             Some(d) if fits(d) && FieldKey { revision: key.revision, ..d.key } == key => (false, true),
             _ => (false, false),
         };
-        self.fresh = !fresh;
-        if !fresh {
-            let t0 = super::clock::now_ms();
+        self.rebuilt_last = !up_to_date;
+        if !up_to_date {
+            let t0 = clock::now_ms();
             if !(respace && self.respace(key, model, t0)) {
                 self.rebuild(key, model, visible, scale, t0);
             }
@@ -263,8 +179,8 @@ impl RenderCache {
             key,
             domain: visible,
             scale,
-            grid: zero_grid(visible.min, [1.0, 1.0], 2, 2),
-            gains: vec![[1.0, 0.0]; 4],
+            grid: zero_grid(visible.min(), [1.0, 1.0], 2, 2),
+            gains: Grid::constant(visible, [1.0, 0.0]),
             traced_gains: vec![[1.0, 0.0]; 4],
             lines: Vec::new(),
             build_ms: 0.0,
@@ -275,7 +191,7 @@ impl RenderCache {
     }
 
     /// Recomputes everything for the view.
-    fn rebuild(&mut self, key: FieldKey, model: &GpMds, visible: WorldRect, scale: f64, t0: f64) {
+    fn rebuild(&mut self, key: FieldKey, model: &GpMds, visible: Rect, scale: f64, t0: f64) {
         let domain = visible.expand(if key.coarse { DRAWING_MARGIN } else { IDLE_MARGIN });
         let node_px = if key.coarse { COARSE_NODE_PX } else { FINE_NODE_PX };
         let step = node_px / scale;
@@ -284,18 +200,18 @@ impl RenderCache {
         let ny = ((h / step).ceil() as usize + 1).clamp(2, MAX_NODES);
         let st = [w / (nx - 1) as f64, h / (ny - 1) as f64];
         let mut live = None;
-        let grid = model_grid(model, &mut live, domain.min, st, nx, ny);
-        let gains = modulation_gains(&grid);
-        let grid_ms = super::clock::now_ms() - t0;
+        let grid = model_grid(model, &mut live, domain.min(), st, nx, ny);
+        let gains = gains_of(&grid, domain);
+        let grid_ms = clock::now_ms() - t0;
         let d_sep = f64::from(key.spacing_px) / scale;
-        let field = GridField { base: model.base(), grid: &grid, gains: &gains };
-        let seed = attractor_of(model.base()).map_or(visible_center(&visible), |a| [a[0] + d_sep, a[1]]);
-        let lines = match (core_rect(&domain), spacing_params(vec![seed], key.coarse)) {
-            (Some(r), Some(p)) => evenly_spaced_streamlines(&field, &r, d_sep, &p).unwrap_or_default(),
-            _ => Vec::new(),
+        let field = GridField { base: model.base(), gains: &gains };
+        let seed = attractor_of(model.base()).map_or(visible.center(), |a| [a[0] + d_sep, a[1]]);
+        let lines = match spacing_params(vec![seed], key.coarse) {
+            Some(p) => evenly_spaced_streamlines(&field, &domain, d_sep, &p).unwrap_or_default(),
+            None => Vec::new(),
         };
-        let build_ms = super::clock::now_ms() - t0;
-        let traced_gains = gains.clone();
+        let build_ms = clock::now_ms() - t0;
+        let traced_gains = gains.values().to_vec();
         self.data = Some(FieldData {
             key,
             domain,
@@ -317,16 +233,14 @@ impl RenderCache {
         let Some(d) = self.data.as_mut() else { return false };
         let (nx, ny, origin, step) = (d.grid.nx, d.grid.ny, d.grid.origin, d.grid.step);
         let grid = model_grid(model, &mut d.live, origin, step, nx, ny);
-        let gains = modulation_gains(&grid);
-        let grid_ms = super::clock::now_ms() - t0;
+        let gains = gains_of(&grid, d.domain);
+        let grid_ms = clock::now_ms() - t0;
         let d_sep = f64::from(key.spacing_px) / d.scale;
-        let (Some(rect), Some(params)) = (core_rect(&d.domain), spacing_params(Vec::new(), key.coarse))
-        else {
-            return false;
-        };
+        let rect = d.domain;
+        let Some(params) = spacing_params(Vec::new(), key.coarse) else { return false };
         let Ok(mut changed) = ChangedCells::new(&rect, d_sep) else { return false };
         let mut moved = Vec::new();
-        for (k, (g, t)) in gains.iter().zip(&d.traced_gains).enumerate() {
+        for (k, (g, t)) in gains.values().iter().zip(&d.traced_gains).enumerate() {
             if (g[0] - t[0]).abs().max((g[1] - t[1]).abs()) > TRACE_TOLERANCE {
                 // Bilinear interpolation spreads a node's value over the cells one step around it.
                 let x = [origin[0] + (k % nx) as f64 * step[0], origin[1] + (k / nx) as f64 * step[1]];
@@ -337,18 +251,18 @@ impl RenderCache {
         if changed.fraction() > MAX_RESPACE_FRACTION {
             return false;
         }
-        let field = GridField { base: model.base(), grid: &grid, gains: &gains };
+        let field = GridField { base: model.base(), gains: &gains };
         let Ok(lines) = respace_streamlines(&field, &rect, d_sep, &params, &d.lines, &changed) else {
             return false;
         };
         for k in moved {
-            if let (Some(t), Some(g)) = (d.traced_gains.get_mut(k), gains.get(k)) {
+            if let (Some(t), Some(g)) = (d.traced_gains.get_mut(k), gains.values().get(k)) {
                 *t = *g;
             }
         }
         d.respaced = Some(changed.fraction() as f32);
         (d.key, d.grid, d.gains, d.lines, d.grid_ms) = (key, grid, gains, lines, grid_ms);
-        d.build_ms = super::clock::now_ms() - t0;
+        d.build_ms = clock::now_ms() - t0;
         true
     }
 
@@ -359,7 +273,7 @@ impl RenderCache {
         epoch: u64,
         spacing_px: f32,
         base: &BaseDynamics,
-        visible: WorldRect,
+        visible: Rect,
         scale: f64,
     ) {
         let is_stale = self.base_lines.as_ref().is_none_or(|(e, s, dom, sc, _)| {
@@ -368,10 +282,10 @@ impl RenderCache {
         if is_stale {
             let domain = visible.expand(IDLE_MARGIN);
             let d_sep = f64::from(spacing_px) / scale;
-            let seed = attractor_of(base).map_or(visible_center(&visible), |a| [a[0] + d_sep, a[1]]);
-            let lines = match (core_rect(&domain), spacing_params(vec![seed], false)) {
-                (Some(r), Some(p)) => evenly_spaced_streamlines(base, &r, d_sep, &p).unwrap_or_default(),
-                _ => Vec::new(),
+            let seed = attractor_of(base).map_or(visible.center(), |a| [a[0] + d_sep, a[1]]);
+            let lines = match spacing_params(vec![seed], false) {
+                Some(p) => evenly_spaced_streamlines(base, &domain, d_sep, &p).unwrap_or_default(),
+                None => Vec::new(),
             };
             self.base_lines = Some((epoch, spacing_px, domain, scale, lines));
         }
@@ -389,7 +303,7 @@ impl RenderCache {
 
     /// Whether the last [`RenderCache::get`] rebuilt.
     pub fn rebuilt_last(&self) -> bool {
-        self.fresh
+        self.rebuilt_last
     }
 
     /// How many times the reshaped data was rebuilt (for tests and the status panel).
@@ -403,64 +317,14 @@ fn attractor_of(base: &BaseDynamics) -> Option<[f64; 2]> {
     Some([*a.first()?, *a.get(1)?])
 }
 
-fn visible_center(v: &WorldRect) -> [f64; 2] {
-    [0.5 * (v.min[0] + v.max[0]), 0.5 * (v.min[1] + v.max[1])]
-}
-
-/// How streamlines are stroked.
-#[derive(Debug, Clone, Copy)]
-pub struct LineStyle {
-    /// Width in points.
-    pub width: f32,
-    /// Colour.
-    pub colour: Color32,
-    /// Arrowheads every so many points (`None`: none).
-    pub arrows: Option<usize>,
-}
-
-/// Paints streamlines as polylines with optional arrowheads. O(total points).
-pub fn paint_streamlines(
-    painter: &Painter,
-    lines: &[Streamline],
-    to_screen: &RectTransform,
-    style: LineStyle,
-) {
-    let mut shapes = Vec::with_capacity(lines.len() * 2);
-    for line in lines {
-        let screen: Vec<Pos2> = line.points.iter().map(|p| screen_of(to_screen, *p)).collect();
-        if let Some(every) = style.arrows
-            && screen.len() > every / 2 + 1
-        {
-            let mut i = every / 2;
-            while i + 1 < screen.len() {
-                let d = screen[i + 1] - screen[i];
-                if d.length() > 0.1 {
-                    shapes.push(arrowhead(screen[i], d.normalized(), 2.0 + 1.6 * style.width, style.colour));
-                }
-                i += every;
-            }
-        }
-        shapes.push(Shape::line(screen, Stroke::new(style.width, style.colour)));
-    }
-    painter.extend(shapes);
-}
-
-/// A filled triangle with its tip `size` ahead of `at` along unit `dir`.
-fn arrowhead(at: Pos2, dir: Vec2, size: f32, colour: Color32) -> Shape {
-    let n = dir.rot90();
-    let tip = at + dir * size;
-    let back = at - dir * size;
-    Shape::convex_polygon(vec![tip, back + n * size * 0.75, back - n * size * 0.75], colour, Stroke::NONE)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::dynamics::LinearDynamics;
     use crate::model::ModelSettings;
 
-    fn visible() -> WorldRect {
-        WorldRect { min: [-2.0, -1.5], max: [2.0, 1.5] }
+    fn visible() -> Rect {
+        Rect::new([-2.0, -1.5], [2.0, 1.5]).unwrap()
     }
 
     fn model() -> GpMds {
@@ -561,7 +425,7 @@ mod tests {
         assert_eq!(cache.rebuilds(), 2);
         cache.get(FieldKey { revision: 2, ..key }, &m, visible(), 300.0);
         assert_eq!(cache.rebuilds(), 3);
-        let far = WorldRect { min: [10.0, 10.0], max: [11.0, 11.0] };
+        let far = Rect::new([10.0, 10.0], [11.0, 11.0]).unwrap();
         cache.get(FieldKey { revision: 2, ..key }, &m, far, 300.0);
         assert_eq!(cache.rebuilds(), 4);
     }
