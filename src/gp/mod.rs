@@ -56,6 +56,8 @@ pub use fit::{FitParams, FitReport, HyperparameterFit};
 pub use grid::{GridFactors, GridMeans};
 pub use refactor::Refactor;
 
+use std::sync::atomic::{AtomicU64, Ordering};
+
 use serde::{Deserialize, Serialize};
 
 use crate::cholesky::{IncrementalCholesky, dot};
@@ -143,6 +145,10 @@ pub struct Prediction {
 /// ```
 #[derive(Debug, Clone)]
 pub struct GaussianProcess {
+    /// See [`GaussianProcess::revision`].
+    revision: u64,
+    /// The change that made this revision, if it was an add.
+    last_update: Option<RankOneUpdate>,
     input_dim: usize,
     output_dim: usize,
     params: GpParams,
@@ -167,6 +173,29 @@ pub struct GaussianProcess {
     row_scratch: Vec<f64>,
 }
 
+/// The weight change of one [`GaussianProcess::add_sample`], `W_new = [W_old - u w^T; w^T]` (module
+/// docs), from the state with revision `from` to the one with revision `to`: what a cache of GP means
+/// needs to follow the add in O(nodes) instead of recomputing.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RankOneUpdate {
+    /// [`GaussianProcess::revision`] before the add.
+    pub from: u64,
+    /// [`GaussianProcess::revision`] after it.
+    pub to: u64,
+    /// `u = L^{-T} l`, one value per earlier sample.
+    pub u: Vec<f64>,
+    /// `w = z / d`, the new sample's weight row (`P + 1` values).
+    pub w: Vec<f64>,
+}
+
+/// Revisions are drawn from one counter for every GP in the process, so equal revisions mean equal
+/// states even across clones that changed apart.
+static NEXT_REVISION: AtomicU64 = AtomicU64::new(1);
+
+fn next_revision() -> u64 {
+    NEXT_REVISION.fetch_add(1, Ordering::Relaxed)
+}
+
 impl GaussianProcess {
     /// An empty GP with `input_dim` inputs and `output_dim` outputs (both >= 1). Params are checked.
     pub fn new(input_dim: usize, output_dim: usize, params: GpParams) -> Result<Self> {
@@ -176,6 +205,8 @@ impl GaussianProcess {
         let params = params.check()?;
         let kernel = params.kernel();
         Ok(Self {
+            revision: next_revision(),
+            last_update: None,
             input_dim,
             output_dim,
             params,
@@ -191,6 +222,24 @@ impl GaussianProcess {
             scratch: Vec::new(),
             row_scratch: Vec::new(),
         })
+    }
+
+    /// Identifies the current state: changes with every change of samples, weights, hyperparameters
+    /// or cut-off, and is unique in the process (a clone shares it until either changes). O(1).
+    pub fn revision(&self) -> u64 {
+        self.revision
+    }
+
+    /// The rank-one weight change that led to the current revision, if the last change was an add
+    /// ([`RankOneUpdate::to`] is then [`GaussianProcess::revision`]). O(1).
+    pub fn last_update(&self) -> Option<&RankOneUpdate> {
+        self.last_update.as_ref().filter(|u| u.to == self.revision)
+    }
+
+    /// A new revision for a change other than an add.
+    fn changed(&mut self) {
+        self.revision = next_revision();
+        self.last_update = None;
     }
 
     /// Number of training samples M.
@@ -261,6 +310,7 @@ impl GaussianProcess {
         let m = self.len();
         self.solve_weights(m);
         self.anchors.push(m);
+        self.changed();
         true
     }
 
@@ -287,10 +337,20 @@ impl GaussianProcess {
     /// little below `sigma_n^2` is rounding and is lifted to `sigma_n^2` (the documented jitter); one below
     /// `sigma_n^2 / 2` means the factor has lost accuracy and is an [`Error::NotPositiveDefinite`].
     /// On any error the GP is unchanged.
+    /// Publishes the change as [`GaussianProcess::last_update`].
     pub fn add_sample(&mut self, x: &[f64], y: &[f64]) -> Result<()> {
         self.push_row(x, y)?;
         let mut l = std::mem::take(&mut self.row_scratch);
         self.append_weights(&mut l);
+        let mut update = self.last_update.take().unwrap_or_default();
+        update.from = self.revision;
+        self.revision = next_revision();
+        update.to = self.revision;
+        update.u.clear();
+        update.u.extend_from_slice(&l);
+        update.w.clear();
+        update.w.extend_from_slice(self.weights.get(l.len() * self.cols()..).unwrap_or_default());
+        self.last_update = Some(update);
         self.row_scratch = l;
         Ok(())
     }
@@ -356,6 +416,7 @@ impl GaussianProcess {
             return Err(Error::IndexOutOfBounds { index, len: m });
         }
         self.chol.remove(index)?;
+        self.changed();
         let (d, p, cols) = (self.input_dim, self.output_dim, self.cols());
         self.inputs.drain(index * d..(index + 1) * d);
         self.targets.drain(index * p..(index + 1) * p);
@@ -386,6 +447,7 @@ impl GaussianProcess {
         if len >= self.len() {
             return;
         }
+        self.changed();
         self.chol.truncate(len);
         self.inputs.truncate(len * self.input_dim);
         self.targets.truncate(len * self.output_dim);
@@ -428,6 +490,7 @@ impl GaussianProcess {
     /// [`Refactor`] does the same work in bounded steps, with the same result.
     pub fn set_params(&mut self, params: GpParams) -> Result<()> {
         *self = Refactor::new(self, params)?.finish()?;
+        self.changed();
         Ok(())
     }
 
@@ -441,6 +504,7 @@ impl GaussianProcess {
         self.cutoff = eps;
         self.index = CellIndex::new(self.input_dim, self.kernel.cutoff_radius(eps));
         self.index.rebuild(&self.inputs, self.input_dim);
+        self.changed();
         Ok(())
     }
 

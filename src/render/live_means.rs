@@ -1,26 +1,24 @@
-//! The GP means on the render grid, kept in step with a growing model by rank-one updates.
+//! The GP means on the render grid, kept in step with a growing model by the GP's published updates.
 //!
-//! One added sample changes the GP weights by a rank-one term, `W_new = [W - u w^T; w^T]` (see
-//! [`crate::gp`]), so the grid of means changes by `w_c (k(x, x_new) - sum_i u_i k(x, x_i))` in every
-//! column `c`: one accumulated column instead of `P + 1` ([`GridMeans::add_rank_one`]). While a stroke is
-//! drawn, almost every model change is one such add, and the grid follows at about a third of the cost
-//! of recomputing it. Anything else (removals, several adds, new hyperparameters) recomputes the grid.
+//! One added sample changes the GP weights by a rank-one term, `W_new = [W - u w^T; w^T]`, which the GP
+//! publishes with its revisions ([`GaussianProcess::last_update`]); the grid of means then changes by
+//! `w_c (k(x, x_new) - sum_i u_i k(x, x_i))` in every column `c`: one accumulated column instead of
+//! `P + 1` ([`GridMeans::add_rank_one`]). While a stroke is drawn, almost every model change is one such
+//! add, and the grid follows at about a third of the cost of recomputing it. Anything else (removals,
+//! several adds, new hyperparameters, a re-solve) recomputes the grid.
 
-use crate::gp::{GaussianProcess, GpParams, GridFactors, GridMeans};
+use crate::gp::{GaussianProcess, GridFactors, GridMeans};
 
 /// Rank-one updates in a row before the grid is recomputed from scratch, to bound the rounding and
 /// cut-off error that updates add up (each is bounded as in [`GridMeans::add_rank_one`]). Measured on
 /// the drawing bench's stroke (176 updates from M = 1073): at most 1.0e-11 from a fresh grid in phi,
 /// kappa or the influence.
 const MAX_UPDATES: usize = 256;
-/// Largest relative residual of the weight change off its rank-one fit that counts as rank one
-/// (rounding of the weight update is ~1e-14 relative; anything larger is not a single add).
-const RANK_ONE_TOLERANCE: f64 = 1e-10;
 
 /// How [`LiveMeans::follow`] brought the means up to date.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Followed {
-    /// The GP's samples and weights are the ones the means were computed for.
+    /// The GP is at the revision the means were computed for.
     Unchanged,
     /// One added sample, applied as a rank-one update.
     RankOne,
@@ -28,14 +26,13 @@ pub enum Followed {
     Recomputed,
 }
 
-/// GP means on a fixed grid plus what they were computed for.
+/// GP means on a fixed grid plus the GP revision they are for.
 #[derive(Debug, Clone)]
 pub struct LiveMeans {
     means: GridMeans,
+    revision: u64,
+    /// The GP's inputs at that revision: the kernel factors below stay valid while they are extended.
     inputs: Vec<f64>,
-    weights: Vec<f64>,
-    params: GpParams,
-    cutoff: f64,
     updates: usize,
     /// Kernel factors of the points on this grid, reused by every rank-one update.
     factors: GridFactors,
@@ -51,19 +48,11 @@ impl LiveMeans {
         ny: usize,
     ) -> Option<Self> {
         let means = gp.grid_means(origin, step, nx, ny).ok()?;
-        Some(Self::of(gp, means))
+        Some(Self::of(gp, means, GridFactors::default()))
     }
 
-    fn of(gp: &GaussianProcess, means: GridMeans) -> Self {
-        Self {
-            means,
-            inputs: gp.inputs().to_vec(),
-            weights: gp.weights().to_vec(),
-            params: gp.params(),
-            cutoff: gp.cutoff(),
-            updates: 0,
-            factors: GridFactors::default(),
-        }
+    fn of(gp: &GaussianProcess, means: GridMeans, factors: GridFactors) -> Self {
+        Self { means, revision: gp.revision(), inputs: gp.inputs().to_vec(), updates: 0, factors }
     }
 
     /// The means.
@@ -71,71 +60,37 @@ impl LiveMeans {
         &self.means
     }
 
-    /// Brings the means up to `gp`'s current state: a rank-one update when `gp` is the old one plus
-    /// one sample (same hyperparameters, same earlier samples, weight change of rank one), else a
-    /// recompute; `None` (and the old state kept) when the recompute is refused. O(M) checks, then
-    /// [`GridMeans::add_rank_one`] or [`GaussianProcess::grid_means`].
+    /// Brings the means up to `gp`'s revision: the published rank-one update when `gp` is one add past
+    /// the means' revision, else a recompute; `None` (and the old state kept) when the recompute is
+    /// refused. O(1) to decide, then [`GridMeans::add_rank_one`] or [`GaussianProcess::grid_means`].
     pub fn follow(&mut self, gp: &GaussianProcess) -> Option<Followed> {
-        let same_setup = gp.params() == self.params && gp.cutoff() == self.cutoff;
-        let old = self.inputs.len();
-        if same_setup && gp.inputs() == self.inputs.as_slice() && gp.weights() == self.weights.as_slice() {
+        if gp.revision() == self.revision {
             return Some(Followed::Unchanged);
         }
-        let grown_by_one = same_setup
-            && gp.inputs().len() == old + 2
-            && gp.inputs().get(..old) == Some(self.inputs.as_slice())
-            && self.updates < MAX_UPDATES;
-        if grown_by_one && let Some(coeffs) = self.rank_one_coefficients(gp) {
-            let cols = self.means.columns.len();
-            let w = gp.weights().get(gp.weights().len() - cols..)?.to_vec();
-            if self.means.add_rank_one_cached(&mut self.factors, gp, &coeffs, &w).is_ok() {
+        if let Some(update) = gp.last_update().filter(|u| u.from == self.revision)
+            && self.updates < MAX_UPDATES
+        {
+            let coeffs: Vec<f64> = update.u.iter().map(|u| -u).chain([1.0]).collect();
+            if self.means.add_rank_one_cached(&mut self.factors, gp, &coeffs, &update.w).is_ok() {
+                self.revision = gp.revision();
                 self.inputs.extend_from_slice(gp.input(gp.len() - 1));
-                self.weights.clear();
-                self.weights.extend_from_slice(gp.weights());
                 self.updates += 1;
                 return Some(Followed::RankOne);
             }
         }
         let m = &self.means;
         let means = gp.grid_means(m.origin, m.step, m.nx, m.ny).ok()?;
-        // The factors stay valid for the earlier samples only while the samples are extended.
-        let extended = gp.inputs().get(..old) == Some(self.inputs.as_slice());
+        let extended = gp.inputs().get(..self.inputs.len()) == Some(self.inputs.as_slice());
         let factors = if extended { std::mem::take(&mut self.factors) } else { GridFactors::default() };
-        *self = Self { factors, ..Self::of(gp, means) };
+        *self = Self::of(gp, means, factors);
         Some(Followed::Recomputed)
-    }
-
-    /// Coefficients `a` with `W_new = W_old + a w^T` (`w` the new sample's weight row, `a_new = 1`), by
-    /// a least-squares fit of each old row's change onto `w`; `None` unless the fit is exact to
-    /// [`RANK_ONE_TOLERANCE`]. O(M (P + 1)).
-    fn rank_one_coefficients(&self, gp: &GaussianProcess) -> Option<Vec<f64>> {
-        let cols = self.means.columns.len();
-        let (new, old) = (gp.weights(), &self.weights);
-        let m_old = old.len() / cols;
-        let w = new.get(m_old * cols..(m_old + 1) * cols)?;
-        let ww: f64 = w.iter().map(|v| v * v).sum();
-        if !(ww > 0.0 && ww.is_finite()) {
-            return None;
-        }
-        let mut coeffs = Vec::with_capacity(m_old + 1);
-        let (mut residual, mut scale) = (0.0f64, 0.0f64);
-        for (row_new, row_old) in new.chunks_exact(cols).zip(old.chunks_exact(cols)) {
-            let change = || row_new.iter().zip(row_old).map(|(a, b)| a - b);
-            let a = change().zip(w).map(|(x, y)| x * y).sum::<f64>() / ww;
-            for (x, y) in change().zip(w) {
-                residual = residual.max((x - a * y).abs());
-                scale = scale.max(x.abs());
-            }
-            coeffs.push(a);
-        }
-        coeffs.push(1.0);
-        (residual <= RANK_ONE_TOLERANCE * scale.max(f64::MIN_POSITIVE)).then_some(coeffs)
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::gp::GpParams;
 
     fn gp_with(n: usize) -> GaussianProcess {
         let params = GpParams { length_scale: 0.2, signal_std: 1.0, noise_std: 0.05 };
@@ -189,5 +144,36 @@ mod tests {
             recomputed += usize::from(live.follow(&gp) == Some(Followed::Recomputed));
         }
         assert_eq!(recomputed, 2);
+    }
+}
+
+#[cfg(test)]
+mod model_tests {
+    use super::*;
+    use crate::dynamics::{BaseDynamics, LinearDynamics};
+    use crate::model::{GpMds, ModelSettings};
+
+    #[test]
+    fn a_model_drawing_a_stroke_publishes_one_rank_one_update_per_selected_sample() {
+        let base = BaseDynamics::Linear(LinearDynamics::planar(1.0, 0.3, [0.0, 0.0]).unwrap());
+        let mut m = GpMds::new(base, ModelSettings::default()).unwrap();
+        m.offer(&[-0.5, 0.6], &[0.0, 0.8]).unwrap();
+        let mut live = LiveMeans::compute(m.gp(), [-1.0, -1.0], [0.05, 0.05], 41, 41).unwrap();
+        m.begin_stroke();
+        let mut rank_one = 0;
+        for k in 1..30 {
+            let before = m.len();
+            m.offer(&[-0.5 + 0.03 * f64::from(k), 0.6], &[0.0, 0.8]).unwrap();
+            let followed = live.follow(m.gp());
+            if m.len() == before + 1 {
+                assert_eq!(followed, Some(Followed::RankOne));
+                rank_one += 1;
+            } else {
+                assert_eq!(followed, Some(Followed::Unchanged));
+            }
+        }
+        assert!(rank_one > 3, "{rank_one}");
+        m.end_stroke();
+        assert_eq!(live.follow(m.gp()), Some(Followed::Recomputed), "the stroke's canonical re-solve");
     }
 }
