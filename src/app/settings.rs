@@ -1,0 +1,274 @@
+//! Slider and button changes of the base system and the model, and the jobs they start (live
+//! hyperparameters, replays, the hyperparameter fit).
+
+use super::*;
+
+impl GpmdsApp {
+    pub(super) fn apply(&mut self, changes: Changes) {
+        if changes.base && self.controls.base != self.doc.applied_base {
+            self.apply_base();
+        }
+        if changes.model || changes.reselect {
+            self.apply_model(changes.reselect);
+        }
+        if changes.undo {
+            self.undo();
+        }
+        if changes.redo {
+            self.redo();
+        }
+        if changes.clear {
+            self.clear();
+        }
+        if changes.clear_trajectories {
+            self.layers.trajectories.clear();
+        }
+        if changes.fit_hyperparameters {
+            self.start_fit();
+        }
+        if let Some(i) = changes.example {
+            self.load_example(i);
+            self.layout.drawer_open = false;
+        }
+        if changes.picture && !self.io.picture.busy() {
+            self.io.picture = picture::PictureJob::Requested;
+        }
+        self.canvas.needs_fit |= changes.fit_view;
+    }
+
+    /// Switches the original dynamics to the sliders': a replay spread over frames (drawing the current
+    /// corrections over the new base meanwhile) for a large model, at once otherwise.
+    pub(super) fn apply_base(&mut self) {
+        let live = self.replays_live();
+        if live {
+            self.replace_or_settle_replay(|a| matches!(a, After::Base(_)));
+        }
+        let result = self.controls.base.build().and_then(|b| {
+            if !live {
+                return self.doc.session.set_base(b).map(|()| None);
+            }
+            let preview = self.doc.session.model().preview_base(b.clone())?;
+            let replay =
+                RunningReplay::new(self.doc.session.begin_set_base(b)?, After::Base(self.controls.base));
+            Ok(Some(replay.with_preview(preview)))
+        });
+        match result {
+            Ok(replay) => {
+                match replay {
+                    Some(running) => self.jobs.replay = Some(running),
+                    None => self.doc.applied_base = self.controls.base,
+                }
+                self.doc.epoch += 1;
+                self.messages.last_error = None;
+            }
+            Err(e) => {
+                self.messages.last_error = Some(format!("original dynamics not changed: {e}"));
+                self.controls.base = self.doc.applied_base;
+            }
+        }
+    }
+
+    /// A slider being dragged replaces its own running replay (`same`); any other one finishes first.
+    pub(super) fn replace_or_settle_replay(&mut self, same: fn(After) -> bool) {
+        if self.jobs.replay.as_ref().is_some_and(|r| same(r.after())) {
+            self.jobs.replay = None;
+        }
+        self.settle_replay();
+    }
+
+    /// Shows why `settings` were refused and puts the sliders back to the model's.
+    pub(super) fn settings_refused(&mut self, e: crate::Error) {
+        self.messages.last_error = Some(format!("settings not applied: {e}"));
+        self.controls.model = ModelSliders::from_settings(self.doc.session.model().settings());
+    }
+
+    /// Applies the model sliders now (as the panel does when they change); an invalid combination
+    /// shows the core's message and changes nothing.
+    pub fn apply_model_sliders(&mut self) {
+        self.apply_model(false);
+    }
+
+    /// Applies the original-dynamics sliders now (as the panel does when they change).
+    pub fn apply_base_sliders(&mut self) {
+        self.apply(Changes { base: true, ..Changes::default() });
+    }
+
+    /// Judges every sample again under the current sliders ("Re-judge all samples").
+    pub fn rejudge(&mut self) {
+        self.apply(Changes { reselect: true, ..Changes::default() });
+    }
+
+    pub(super) fn apply_model(&mut self, reselect: bool) {
+        let current = *self.doc.session.model().settings();
+        let settings = self.controls.model.settings(&current);
+        let live = !reselect
+            && settings.gp != current.gp
+            && self.doc.session.model().len() >= params_change::LIVE_MIN_POINTS
+            && !self.doc.session.stroke_active();
+        if live {
+            self.start_params_change(settings);
+            return;
+        }
+        self.jobs.live_params.cancel();
+        if reselect && self.replays_live() {
+            self.replace_or_settle_replay(|a| a == After::Rejudge);
+            match self.doc.session.begin_rejudge(settings) {
+                Ok(replay) => {
+                    self.jobs.replay = Some(RunningReplay::new(replay, After::Rejudge));
+                    self.messages.last_error = None;
+                }
+                Err(e) => self.settings_refused(e),
+            }
+            return;
+        }
+        let result = self.doc.session.set_settings(settings, reselect);
+        match result {
+            Ok(()) => {
+                self.doc.epoch += 1;
+                self.messages.last_error = None;
+            }
+            Err(e) => self.settings_refused(e),
+        }
+    }
+
+    /// Applies `settings` except the GP hyperparameters now and starts the live change of those: the
+    /// preview is drawn from this frame on, the exact refactor runs in [`Self::step_params_change`].
+    pub(super) fn start_params_change(&mut self, settings: crate::model::ModelSettings) {
+        let others = crate::model::ModelSettings { gp: self.doc.session.model().settings().gp, ..settings };
+        let started = self
+            .doc
+            .session
+            .set_settings(others, false)
+            .and_then(|()| self.jobs.live_params.start(self.doc.session.model(), settings.gp));
+        self.doc.epoch += 1;
+        match started {
+            Ok(()) => self.messages.last_error = None,
+            Err(e) => self.settings_refused(e),
+        }
+    }
+
+    /// One frame's share of the exact refactor, applied when complete; all of it if `hurry` (a stroke
+    /// begins). A stroke or any other change of the model meanwhile finishes it at once (blocking, as
+    /// the slider did before).
+    pub(super) fn step_params_change(&mut self, hurry: bool) {
+        let hurry = hurry || self.doc.session.stroke_active();
+        let result = match self.jobs.live_params.step(self.doc.session.model().revision(), hurry) {
+            ParamsStep::Pending => return,
+            ParamsStep::Failed(e) => Err(e),
+            ParamsStep::Apply(job) => {
+                let params = job.params();
+                match self.doc.session.finish_gp_params(*job) {
+                    Ok(true) => Ok(()),
+                    // The model changed under the job: apply the parameters directly.
+                    Ok(false) => {
+                        let settings = crate::model::ModelSettings {
+                            gp: params,
+                            ..*self.doc.session.model().settings()
+                        };
+                        self.doc.session.set_settings(settings, false)
+                    }
+                    Err(e) => Err(e),
+                }
+            }
+        };
+        self.doc.epoch += 1;
+        if let Err(e) = result {
+            self.settings_refused(e);
+        }
+    }
+
+    /// True when replays of the history are large enough to spread over frames.
+    pub(super) fn replays_live(&self) -> bool {
+        self.doc.session.model().len() >= replay_job::LIVE_MIN_POINTS
+    }
+
+    /// Finishes a running replay now (blocking): anything that edits the session first waits for it.
+    pub(super) fn settle_replay(&mut self) {
+        if let Some(running) = self.jobs.replay.take() {
+            let (_, outcome) = running.step(&mut self.doc.session, true);
+            self.replay_outcome(outcome);
+        }
+    }
+
+    /// One frame's share of a running replay, and its Cancel button.
+    pub(super) fn step_replay(&mut self) {
+        let Some(running) = self.jobs.replay.take() else { return };
+        let (left, outcome) = running.step(&mut self.doc.session, false);
+        self.jobs.replay = left;
+        self.replay_outcome(outcome);
+    }
+
+    pub(super) fn cancel_replay(&mut self) {
+        if let Some(running) = self.jobs.replay.take() {
+            self.replay_outcome(Outcome::Cancelled(running.after()));
+        }
+    }
+
+    pub(super) fn replay_outcome(&mut self, outcome: Outcome) {
+        match outcome {
+            Outcome::Running => {}
+            Outcome::Finished(Ok(true), after) => {
+                match after {
+                    After::Base(base) => self.doc.applied_base = base,
+                    After::Seds => {
+                        self.io.data.seds_status = Some(
+                            "SEDS learned: the flow follows the demonstrations; draw corrections".to_owned(),
+                        );
+                    }
+                    After::Rejudge => {}
+                    After::Undo => self.undone(),
+                }
+                self.doc.epoch += 1;
+                self.messages.last_error = None;
+            }
+            Outcome::Finished(Ok(false), _) => {
+                self.messages.last_error =
+                    Some("the history changed during the replay; nothing was replayed".into());
+                self.controls.base = self.doc.applied_base;
+            }
+            Outcome::Finished(Err(e), _) => {
+                self.messages.last_error = Some(format!("replay failed, nothing changed: {e}"));
+                self.controls.base = self.doc.applied_base;
+            }
+            Outcome::Cancelled(after) => {
+                // The preview, if any, goes: redraw from the session's model.
+                self.doc.epoch += 1;
+                match after {
+                    After::Base(_) => self.controls.base = self.doc.applied_base,
+                    After::Seds => self.io.data.seds_status = Some("SEDS result discarded".to_owned()),
+                    After::Rejudge | After::Undo => {}
+                }
+            }
+        }
+    }
+
+    pub(super) fn start_fit(&mut self) {
+        let params = FitParams::default();
+        match HyperparameterFit::new(self.doc.session.model().gp(), params) {
+            Ok(fit) => {
+                self.jobs.fit = Some(RunningFit { fit, max_iters: params.max_iters });
+                self.messages.last_error = None;
+            }
+            Err(e) => self.messages.last_error = Some(format!("cannot fit: {e}")),
+        }
+    }
+
+    /// Two iterations of the running fit per frame; applies the result when done.
+    pub(super) fn step_fit(&mut self) {
+        let Some(run) = self.jobs.fit.as_mut() else { return };
+        let r = run.fit.step(2);
+        self.jobs.fit_progress = Some(FitProgress {
+            iterations: r.iterations,
+            max_iters: run.max_iters,
+            log_likelihood: (r.initial_log_likelihood, r.log_likelihood),
+            done: r.done,
+        });
+        if r.done {
+            self.jobs.fit = None;
+            self.controls.model.length_scale = r.params.length_scale;
+            self.controls.model.signal_std = r.params.signal_std;
+            self.controls.model.noise_std = r.params.noise_std;
+            self.apply_model(false);
+        }
+    }
+}
