@@ -262,7 +262,7 @@ fn loading_a_corrupt_session_changes_nothing_and_shows_an_error() {
             before,
             "{name} changed the state"
         );
-        let message = app.data().error.clone().expect("an error message");
+        let message = app.messages().error().map(ToString::to_string).expect("an error message");
         assert!(message.contains(name), "{message}");
         // The message is on screen.
         assert!(h.query_all_by_label_contains(name).count() >= 1, "{name}: no message on screen");
@@ -296,7 +296,7 @@ fn loaded_demonstrations_feed_the_gp_frame_by_frame() {
     let mut h = harness();
     h.state_mut().open_bytes("arcs.csv", csv.as_bytes());
     h.run_steps(2);
-    assert!(h.state().data().loaded.is_some() && h.state().data().error.is_none());
+    assert!(h.state().data().loaded.is_some() && h.state().messages().error().is_none());
     h.get_by_label("Feed").click();
     h.run_steps(3);
     let early = h.state().status().collected;
@@ -316,7 +316,7 @@ fn learn_seds_from_loaded_demonstrations_switches_the_base_across_frames() {
     h.run_steps(2);
     h.get_by_label("Learn SEDS").click();
     h.run_steps(2);
-    assert!(h.state().data().seds_status.as_deref().is_some_and(|s| s.starts_with("SEDS")));
+    assert!(h.state().messages().job().is_some_and(|s| s.starts_with("SEDS")));
     let mut frames = 0;
     while !matches!(h.state().model().base(), gpmds::dynamics::BaseDynamics::Seds(_)) && frames < 400 {
         h.step();

@@ -6,7 +6,7 @@ use crate::dynamics::Preset;
 use crate::gp::GpParams;
 use crate::model::{Budget, ModelSettings, PruneRule};
 pub use crate::start::{BaseKind, BaseSettings, app_model_settings, same_bits};
-use egui::{Color32, RichText, Ui};
+use egui::{RichText, Ui};
 
 use super::heatmap::HeatLayer;
 use super::status::{StatusReport, WidgetRects, record};
@@ -394,7 +394,7 @@ pub fn examples_section(ui: &mut Ui, names: &[&'static str]) -> (Option<usize>, 
     (chosen, menu.response)
 }
 
-/// Read-only counters (what a learner may want to know) and the last error.
+/// Read-only counters (what a learner may want to know).
 pub fn status_section(ui: &mut Ui, status: &StatusReport) {
     egui::Grid::new("status_grid").num_columns(2).striped(true).show(ui, |ui| {
         for (k, v) in [
@@ -409,9 +409,6 @@ pub fn status_section(ui: &mut Ui, status: &StatusReport) {
             ui.end_row();
         }
     });
-    if let Some(err) = &status.last_error {
-        ui.colored_label(Color32::from_rgb(255, 120, 110), err);
-    }
 }
 
 /// Timings and rebuild counts (for whoever tunes the app; collapsed by default).

@@ -266,47 +266,26 @@ pub struct DemosState {
     pub feeder: Option<Feeder>,
     /// Last computed metrics (the app recomputes them when the model changes).
     pub metrics: Option<DemoMetrics>,
-    /// Last error, shown until the next successful action.
-    pub error: Option<String>,
     /// Offer every `subsample`-th sample (>= 1).
     pub subsample: usize,
     /// Pairs offered per frame while feeding (>= 1).
     pub per_frame: usize,
-    /// A status line for the SEDS job, set by the app.
-    pub seds_status: Option<String>,
 }
 
 impl Default for DemosState {
     fn default() -> Self {
-        Self {
-            loaded: None,
-            feeder: None,
-            metrics: None,
-            error: None,
-            subsample: 10,
-            per_frame: 4,
-            seds_status: None,
-        }
+        Self { loaded: None, feeder: None, metrics: None, subsample: 10, per_frame: 4 }
     }
 }
 
 impl DemosState {
-    /// Loads a file; on error sets [`DemosState::error`] and keeps the previous demonstrations.
-    /// Returns whether it loaded.
-    pub fn load(&mut self, name: &str, bytes: &[u8]) -> bool {
-        match LoadedDemos::from_bytes(name, bytes) {
-            Ok(d) => {
-                self.loaded = Some(d);
-                self.feeder = None;
-                self.metrics = None;
-                self.error = None;
-                true
-            }
-            Err(e) => {
-                self.error = Some(e.to_string());
-                false
-            }
-        }
+    /// Loads a file; on error keeps the previous demonstrations.
+    pub fn load(&mut self, name: &str, bytes: &[u8]) -> Result<(), DemosError> {
+        let d = LoadedDemos::from_bytes(name, bytes)?;
+        self.loaded = Some(d);
+        self.feeder = None;
+        self.metrics = None;
+        Ok(())
     }
 
     /// Starts streaming the loaded demonstrations (no-op without any).
@@ -314,21 +293,21 @@ impl DemosState {
         self.feeder = self.loaded.as_ref().map(|d| Feeder::new(d, self.subsample));
     }
 
-    /// Advances the feeder one frame; returns true if the session changed. Errors land in `error`.
-    pub fn feed_frame(&mut self, session: &mut Session) -> bool {
-        let Some(feeder) = self.feeder.as_mut() else { return false };
+    /// Advances the feeder one frame; returns true if the session changed. An error stops the
+    /// feeding (the session may have changed).
+    pub fn feed_frame(&mut self, session: &mut Session) -> crate::Result<bool> {
+        let Some(feeder) = self.feeder.as_mut() else { return Ok(false) };
         let before = feeder.progress().offered;
         match feeder.step(session, self.per_frame) {
             Ok(p) => {
                 if p.done {
                     self.feeder = None;
                 }
-                p.offered > before
+                Ok(p.offered > before)
             }
             Err(e) => {
-                self.error = Some(format!("feeding stopped: {e}"));
                 self.feeder = None;
-                true
+                Err(e)
             }
         }
     }
@@ -391,12 +370,6 @@ pub fn demos_panel(ui: &mut Ui, state: &mut DemosState) -> DemosAction {
     if let Some(m) = state.metrics {
         ui.monospace(format!("Vrmse {:.3}   e_dot {:.3}", m.vrmse, m.edot));
     }
-    if let Some(s) = &state.seds_status {
-        ui.label(s);
-    }
-    if let Some(e) = &state.error {
-        ui.colored_label(Color32::from_rgb(255, 110, 110), e);
-    }
     action
 }
 
@@ -444,7 +417,7 @@ pub(crate) mod tests {
     #[test]
     fn corrupt_files_are_errors_and_keep_the_previous_demos() {
         let mut state = DemosState::default();
-        assert!(state.load("arcs.csv", synthetic_csv().as_bytes()));
+        assert!(state.load("arcs.csv", synthetic_csv().as_bytes()).is_ok());
         let before = state.loaded.clone();
         let mut mat = b"MATLAB 5.0 MAT-file, garbage".to_vec();
         mat.resize(200, 0);
@@ -457,8 +430,7 @@ pub(crate) mod tests {
             ("zero.csv", zero.as_bytes().to_vec()),
             ("empty", Vec::new()),
         ] {
-            assert!(!state.load(name, &bytes), "{name}");
-            let msg = state.error.clone().unwrap();
+            let msg = state.load(name, &bytes).unwrap_err().to_string();
             assert!(msg.starts_with(name), "{msg}");
             assert_eq!(state.loaded, before);
         }

@@ -8,7 +8,7 @@ impl GpmdsApp {
         self.step_params_change(true);
         self.settle_replay();
         if let Err(e) = self.doc.session.begin_stroke() {
-            self.messages.last_error = Some(e.to_string());
+            self.messages.fail(e);
         }
     }
 
@@ -24,7 +24,7 @@ impl GpmdsApp {
     pub(super) fn feed(&mut self, s: Sample) {
         let t0 = clock::now_ms();
         let offered = self.doc.session.push_sample(s.t, &s.x).unwrap_or_else(|e| {
-            self.messages.last_error = Some(e.to_string());
+            self.messages.fail(e);
             Offered::default()
         });
         self.note_accepted(offered, t0);
@@ -55,7 +55,7 @@ impl GpmdsApp {
         match self.doc.session.undo() {
             Ok(true) => self.undone(),
             Ok(false) => {}
-            Err(e) => self.messages.last_error = Some(e.to_string()),
+            Err(e) => self.messages.fail(e),
         }
     }
 
@@ -77,7 +77,7 @@ impl GpmdsApp {
                 self.jobs.replay = Some(RunningReplay::new(*replay, After::Undo))
             }
             Ok(UndoStart::Nothing) => {}
-            Err(e) => self.messages.last_error = Some(e.to_string()),
+            Err(e) => self.messages.fail(e),
         }
     }
 
@@ -93,7 +93,7 @@ impl GpmdsApp {
         match self.doc.session.redo() {
             Ok(true) => self.doc.epoch += 1,
             Ok(false) => {}
-            Err(e) => self.messages.last_error = Some(e.to_string()),
+            Err(e) => self.messages.fail(e),
         }
     }
 
@@ -104,7 +104,7 @@ impl GpmdsApp {
                 self.doc.picked = None;
                 self.doc.epoch += 1;
             }
-            Err(e) => self.messages.last_error = Some(e.to_string()),
+            Err(e) => self.messages.fail(e),
         }
     }
 
@@ -117,7 +117,7 @@ impl GpmdsApp {
         };
         match self.doc.session.delete_point(gp) {
             Ok(()) => self.doc.epoch += 1,
-            Err(e) => self.messages.last_error = Some(e.to_string()),
+            Err(e) => self.messages.fail(e),
         }
         self.doc.picked = None;
     }

@@ -5,6 +5,7 @@
 //! (`scripts/smoke-native`). Until then it requests a repaint every frame, so a still scene keeps
 //! counting. The web entry never sets it.
 
+use super::messages::AppError;
 use super::status::StatusReport;
 
 /// The environment variable the native entry reads.
@@ -21,20 +22,20 @@ pub struct ExitAfter {
 
 impl ExitAfter {
     /// A positive frame count from text (surrounding spaces allowed). The error names the value.
-    pub fn parse(value: &str) -> Result<Self, String> {
+    pub fn parse(value: &str) -> Result<Self, AppError> {
         match value.trim().parse::<u64>() {
             Ok(frames) if frames > 0 => Ok(Self { frames }),
-            _ => Err(format!("{EXIT_ENV}={value:?} is not a positive frame count")),
+            _ => Err(AppError::Setting(format!("{EXIT_ENV}={value:?} is not a positive frame count"))),
         }
     }
 
     /// From [`EXIT_ENV`]: `Ok(None)` when it is unset, an error when it is not a positive count.
-    pub fn from_env() -> Result<Option<Self>, String> {
+    pub fn from_env() -> Result<Option<Self>, AppError> {
         match std::env::var(EXIT_ENV) {
             Ok(value) => Self::parse(&value).map(Some),
             Err(std::env::VarError::NotPresent) => Ok(None),
             Err(std::env::VarError::NotUnicode(value)) => {
-                Err(format!("{EXIT_ENV}={value:?} is not a positive frame count"))
+                Err(AppError::Setting(format!("{EXIT_ENV}={value:?} is not a positive frame count")))
             }
         }
     }
@@ -66,7 +67,7 @@ mod tests {
     fn parse_takes_positive_counts_and_names_bad_values() {
         assert_eq!(ExitAfter::parse(" 120 ").map(ExitAfter::frames), Ok(120));
         for bad in ["0", "-3", "ten", ""] {
-            let Err(message) = ExitAfter::parse(bad) else {
+            let Err(message) = ExitAfter::parse(bad).map_err(|e| e.to_string()) else {
                 panic!("{bad:?} accepted");
             };
             assert!(message.contains(EXIT_ENV) && message.contains(&format!("{bad:?}")), "{message}");

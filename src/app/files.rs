@@ -9,12 +9,12 @@ impl GpmdsApp {
         let Some(ex) = examples::all().into_iter().nth(index) else { return };
         let base = match ex.base.build() {
             Ok(b) => b,
-            Err(e) => return self.messages.last_error = Some(e.to_string()),
+            Err(e) => return self.messages.fail(e),
         };
         let settings = self.controls.model.settings(self.doc.session.model().settings());
         let mut session = match Session::new(base, settings, *self.doc.session.demo_params()) {
             Ok(s) => s,
-            Err(e) => return self.messages.last_error = Some(e.to_string()),
+            Err(e) => return self.messages.fail(e),
         };
         for path in &ex.strokes {
             if session.begin_stroke().is_err() {
@@ -22,7 +22,7 @@ impl GpmdsApp {
             }
             for &(t, x) in path {
                 if let Err(e) = session.push_sample(t, &x) {
-                    self.messages.last_error = Some(e.to_string());
+                    self.messages.fail(e);
                 }
             }
             session.end_stroke();
@@ -34,7 +34,7 @@ impl GpmdsApp {
         self.doc.picked = None;
         self.canvas.needs_fit = true;
         self.doc.epoch += 1;
-        self.messages.last_error = None;
+        self.messages.clear_error();
     }
 
     /// Restores the session from the page's link (`#s1.…`) or else from storage; a bad link or stored
@@ -43,7 +43,7 @@ impl GpmdsApp {
         if let Some(found) = share_io::session_from_url().or_else(|| share_io::load_session(storage)) {
             match found {
                 Ok(session) => self.replace_session(session),
-                Err(e) => self.report_error(format!("saved session not loaded: {e}")),
+                Err(e) => self.messages.fail(AppError::from(e).context("saved session not loaded")),
             }
         }
         self
@@ -54,27 +54,36 @@ impl GpmdsApp {
     pub fn open_bytes(&mut self, name: &str, bytes: &[u8]) {
         if name.to_ascii_lowercase().ends_with(".json") {
             let parsed = std::str::from_utf8(bytes)
-                .map_err(|e| e.to_string())
-                .and_then(|text| Session::from_json(text).map_err(|e| e.to_string()));
+                .map_err(|e| AppError::Io(e.to_string()))
+                .and_then(|text| Session::from_json(text).map_err(AppError::from));
             match parsed {
                 Ok(session) => {
                     self.replace_session(session);
-                    self.messages.note = Some(format!("loaded {name}"));
+                    self.messages.set_note(Some(format!("loaded {name}")));
                 }
-                Err(e) => self.report_error(format!("{name} not loaded: {e}")),
+                Err(e) => self.messages.fail(e.context(format!("{name} not loaded"))),
             }
-        } else if self.io.data.load(name, bytes) {
-            self.io.metrics_rev = None;
-            self.canvas.needs_fit = true;
-            self.messages.note = None;
         } else {
-            self.messages.last_error = self.io.data.error.clone();
+            match self.io.data.load(name, bytes) {
+                Ok(()) => {
+                    self.io.metrics_rev = None;
+                    self.canvas.needs_fit = true;
+                    self.messages.set_note(None);
+                    self.messages.clear_error();
+                }
+                Err(e) => self.messages.fail(e),
+            }
         }
     }
 
-    /// The demonstrations panel state (loaded files, feeding, metrics, last data error).
+    /// The demonstrations panel state (loaded files, feeding, metrics).
     pub fn data(&self) -> &DemosState {
         &self.io.data
+    }
+
+    /// What the app tells the user (last error, note, job line).
+    pub fn messages(&self) -> &Messages {
+        &self.messages
     }
 
     /// Replaces the session (a loaded file, a link or storage); loaded strokes are drawn through
@@ -89,13 +98,7 @@ impl GpmdsApp {
         self.io.metrics_rev = None;
         self.canvas.needs_fit = true;
         self.doc.epoch += 1;
-        self.messages.last_error = None;
-        self.io.data.error = None;
-    }
-
-    pub(super) fn report_error(&mut self, message: String) {
-        self.io.data.error = Some(message.clone());
-        self.messages.last_error = Some(message);
+        self.messages.clear_error();
     }
 
     /// Files (picked or dropped), the feeder, the SEDS job and the demonstration metrics.
@@ -109,7 +112,7 @@ impl GpmdsApp {
         for item in self.io.inbox.take() {
             match item {
                 Ok(file) => self.open_bytes(&file.name, &file.bytes),
-                Err(e) => self.report_error(e),
+                Err(e) => self.messages.fail(e),
             }
         }
         if action.open {
@@ -127,8 +130,13 @@ impl GpmdsApp {
             ));
         }
         self.session_actions(session_action, attractor);
-        if self.io.data.feed_frame(&mut self.doc.session) {
-            ctx.request_repaint();
+        match self.io.data.feed_frame(&mut self.doc.session) {
+            Ok(false) => {}
+            Ok(true) => ctx.request_repaint(),
+            Err(e) => {
+                self.messages.fail(AppError::from(e).context("feeding stopped"));
+                ctx.request_repaint();
+            }
         }
         self.step_seds(ctx);
         let revision = self.fingerprint();
@@ -144,17 +152,17 @@ impl GpmdsApp {
     pub(super) fn session_actions(&mut self, action: SessionAction, attractor: [f64; 2]) {
         if action.save {
             match share_io::download("gpmds-session.json", self.doc.session.to_json().as_bytes()) {
-                Ok(Some(path)) => self.messages.note = Some(format!("saved {}", path.display())),
-                Ok(None) => self.messages.note = Some("session downloaded".to_owned()),
-                Err(e) => self.report_error(format!("not saved: {e}")),
+                Ok(Some(path)) => self.messages.set_note(Some(format!("saved {}", path.display()))),
+                Ok(None) => self.messages.set_note(Some("session downloaded".to_owned())),
+                Err(e) => self.messages.fail(e.context("not saved")),
             }
         }
         if action.share {
             match share_io::session_to_url(&self.doc.session) {
                 Ok(()) => {
-                    self.messages.note = Some("link to this session is now in the address bar".to_owned())
+                    self.messages.set_note(Some("link to this session is now in the address bar".to_owned()))
                 }
-                Err(e) => self.report_error(format!("no link: {e}")),
+                Err(e) => self.messages.fail(e.context("no link")),
             }
         }
         if action.seds_from_strokes {
@@ -175,7 +183,7 @@ impl GpmdsApp {
             self.start_seds(job);
         }
         if action.cancel_seds && self.jobs.seds.take().is_some() {
-            self.io.data.seds_status = Some("SEDS cancelled".to_owned());
+            self.messages.set_job("SEDS cancelled");
         }
     }
 
@@ -183,9 +191,9 @@ impl GpmdsApp {
         match job {
             Ok(job) => {
                 self.jobs.seds = Some(job);
-                self.io.data.seds_status = Some("SEDS: fitting the mixture".to_owned());
+                self.messages.set_job("SEDS: fitting the mixture");
             }
-            Err(e) => self.report_error(format!("SEDS not started: {e}")),
+            Err(e) => self.messages.fail(AppError::from(e).context("SEDS not started")),
         }
     }
 
@@ -193,7 +201,7 @@ impl GpmdsApp {
         let Some(job) = self.jobs.seds.as_mut() else { return };
         match job.step(5) {
             JobState::Running { iteration, loss } => {
-                self.io.data.seds_status = Some(format!("SEDS: iteration {iteration}, loss {loss:.4}"));
+                self.messages.set_job(format!("SEDS: iteration {iteration}, loss {loss:.4}"));
                 ctx.request_repaint();
             }
             JobState::Done(base) if self.replays_live() => {
@@ -201,7 +209,7 @@ impl GpmdsApp {
                 self.settle_replay();
                 match self.doc.session.begin_set_base(base) {
                     Ok(replay) => self.jobs.replay = Some(RunningReplay::new(replay, After::Seds)),
-                    Err(e) => self.report_error(format!("SEDS result not applied: {e}")),
+                    Err(e) => self.messages.fail(AppError::from(e).context("SEDS result not applied")),
                 }
             }
             JobState::Done(base) => {
@@ -209,16 +217,14 @@ impl GpmdsApp {
                 match self.doc.session.set_base(base) {
                     Ok(()) => {
                         self.doc.epoch += 1;
-                        self.io.data.seds_status = Some(
-                            "SEDS learned: the flow follows the demonstrations; draw corrections".to_owned(),
-                        );
+                        self.messages.set_job(SEDS_LEARNED);
                     }
-                    Err(e) => self.report_error(format!("SEDS result not applied: {e}")),
+                    Err(e) => self.messages.fail(AppError::from(e).context("SEDS result not applied")),
                 }
             }
             JobState::Failed(message) => {
                 self.jobs.seds = None;
-                self.report_error(format!("SEDS failed: {message}"));
+                self.messages.fail(AppError::Job(message).context("SEDS failed"));
             }
         }
     }
@@ -227,16 +233,16 @@ impl GpmdsApp {
     pub(super) fn poll_picture(&mut self, ctx: &egui::Context) {
         let Some(result) = self.io.picture.poll(ctx) else { return };
         let saved =
-            result.map_err(|e| e.to_string()).and_then(|png| share_io::download("gpmds-picture.png", &png));
+            result.map_err(AppError::from).and_then(|png| share_io::download("gpmds-picture.png", &png));
         match saved {
             Ok(path) => {
                 self.io.pictures += 1;
-                self.messages.note = Some(path.map_or_else(
+                self.messages.set_note(Some(path.map_or_else(
                     || "picture downloaded".to_owned(),
                     |p| format!("picture saved: {}", p.display()),
-                ));
+                )));
             }
-            Err(e) => self.report_error(format!("picture not saved: {e}")),
+            Err(e) => self.messages.fail(e.context("picture not saved")),
         }
     }
 }
@@ -250,8 +256,11 @@ pub(super) struct SessionAction {
     cancel_seds: bool,
 }
 
+/// The job line once SEDS has replaced the original dynamics.
+pub(super) const SEDS_LEARNED: &str = "SEDS learned: the flow follows the demonstrations; draw corrections";
+
 /// Save / share the session and learn the original dynamics from the drawn strokes (SEDS).
-pub(super) fn session_section(ui: &mut Ui, seds_running: bool, note: Option<&str>) -> SessionAction {
+pub(super) fn session_section(ui: &mut Ui, seds_running: bool) -> SessionAction {
     let mut action = SessionAction::default();
     ui.heading("Session");
     ui.horizontal(|ui| {
@@ -269,8 +278,5 @@ pub(super) fn session_section(ui: &mut Ui, seds_running: bool, note: Option<&str
             .clicked();
         action.cancel_seds = ui.add_enabled(seds_running, egui::Button::new("Cancel SEDS")).clicked();
     });
-    if let Some(note) = note {
-        ui.label(note);
-    }
     action
 }

@@ -156,7 +156,8 @@ impl GpmdsApp {
         ui.separator();
         let data = demos::demos_panel(ui, &mut self.io.data);
         ui.separator();
-        let session = session_section(ui, seds_running, self.messages.note.as_deref());
+        let session = session_section(ui, seds_running);
+        self.messages.show(ui);
         (changes, data, session)
     }
 
@@ -183,7 +184,7 @@ impl GpmdsApp {
             BenchStep::Fill(strokes) => {
                 for pairs in strokes {
                     if let Err(e) = self.doc.session.add_pairs(pairs) {
-                        self.messages.last_error = Some(e.to_string());
+                        self.messages.fail(e);
                     }
                 }
             }
@@ -252,7 +253,7 @@ impl GpmdsApp {
             render_rebuilds: self.layers.cache.rebuilds(),
             frame_cpu_ms_p50: self.probe.times.percentile(0.5),
             frame_cpu_ms_p95: self.probe.times.percentile(0.95),
-            last_error: self.messages.last_error.clone(),
+            last_error: self.messages.error().map(ToString::to_string),
             m: self.doc.session.model().len(),
             gp_update_ms: self.probe.gp_update_ms,
             render_ms: self.probe.status.render_ms,

@@ -59,10 +59,10 @@ impl GpmdsApp {
                     None => self.doc.applied_base = self.controls.base,
                 }
                 self.doc.epoch += 1;
-                self.messages.last_error = None;
+                self.messages.clear_error();
             }
             Err(e) => {
-                self.messages.last_error = Some(format!("original dynamics not changed: {e}"));
+                self.messages.fail(AppError::from(e).context("original dynamics not changed"));
                 self.controls.base = self.doc.applied_base;
             }
         }
@@ -78,7 +78,7 @@ impl GpmdsApp {
 
     /// Shows why `settings` were refused and puts the sliders back to the model's.
     pub(super) fn settings_refused(&mut self, e: crate::Error) {
-        self.messages.last_error = Some(format!("settings not applied: {e}"));
+        self.messages.fail(AppError::from(e).context("settings not applied"));
         self.controls.model = ModelSliders::from_settings(self.doc.session.model().settings());
     }
 
@@ -115,7 +115,7 @@ impl GpmdsApp {
             match self.doc.session.begin_rejudge(settings) {
                 Ok(replay) => {
                     self.jobs.replay = Some(RunningReplay::new(replay, After::Rejudge));
-                    self.messages.last_error = None;
+                    self.messages.clear_error();
                 }
                 Err(e) => self.settings_refused(e),
             }
@@ -125,7 +125,7 @@ impl GpmdsApp {
         match result {
             Ok(()) => {
                 self.doc.epoch += 1;
-                self.messages.last_error = None;
+                self.messages.clear_error();
             }
             Err(e) => self.settings_refused(e),
         }
@@ -142,7 +142,7 @@ impl GpmdsApp {
             .and_then(|()| self.jobs.live_params.start(self.doc.session.model(), settings.gp));
         self.doc.epoch += 1;
         match started {
-            Ok(()) => self.messages.last_error = None,
+            Ok(()) => self.messages.clear_error(),
             Err(e) => self.settings_refused(e),
         }
     }
@@ -210,24 +210,19 @@ impl GpmdsApp {
             Outcome::Finished(Ok(true), after) => {
                 match after {
                     After::Base(base) => self.doc.applied_base = base,
-                    After::Seds => {
-                        self.io.data.seds_status = Some(
-                            "SEDS learned: the flow follows the demonstrations; draw corrections".to_owned(),
-                        );
-                    }
+                    After::Seds => self.messages.set_job(SEDS_LEARNED),
                     After::Rejudge => {}
                     After::Undo => self.undone(),
                 }
                 self.doc.epoch += 1;
-                self.messages.last_error = None;
+                self.messages.clear_error();
             }
             Outcome::Finished(Ok(false), _) => {
-                self.messages.last_error =
-                    Some("the history changed during the replay; nothing was replayed".into());
+                self.messages.fail(AppError::StaleReplay);
                 self.controls.base = self.doc.applied_base;
             }
             Outcome::Finished(Err(e), _) => {
-                self.messages.last_error = Some(format!("replay failed, nothing changed: {e}"));
+                self.messages.fail(AppError::from(e).context("replay failed, nothing changed"));
                 self.controls.base = self.doc.applied_base;
             }
             Outcome::Cancelled(after) => {
@@ -235,7 +230,7 @@ impl GpmdsApp {
                 self.doc.epoch += 1;
                 match after {
                     After::Base(_) => self.controls.base = self.doc.applied_base,
-                    After::Seds => self.io.data.seds_status = Some("SEDS result discarded".to_owned()),
+                    After::Seds => self.messages.set_job("SEDS result discarded"),
                     After::Rejudge | After::Undo => {}
                 }
             }
@@ -247,9 +242,9 @@ impl GpmdsApp {
         match HyperparameterFit::new(self.doc.session.model().gp(), params) {
             Ok(fit) => {
                 self.jobs.fit = Some(RunningFit { fit, max_iters: params.max_iters });
-                self.messages.last_error = None;
+                self.messages.clear_error();
             }
-            Err(e) => self.messages.last_error = Some(format!("cannot fit: {e}")),
+            Err(e) => self.messages.fail(AppError::from(e).context("cannot fit")),
         }
     }
 

@@ -10,6 +10,7 @@ use std::cell::RefCell;
 use std::path::PathBuf;
 use std::rc::Rc;
 
+use super::messages::AppError;
 use crate::session::Session;
 use crate::share::{ShareError, decode_session, encode_session};
 
@@ -33,16 +34,16 @@ pub struct IncomingFile {
 /// the same inbox.
 #[derive(Debug, Clone, Default)]
 pub struct FileInbox {
-    slot: Rc<RefCell<Vec<Result<IncomingFile, String>>>>,
+    slot: Rc<RefCell<Vec<Result<IncomingFile, AppError>>>>,
 }
 
 impl FileInbox {
     /// Everything that arrived since the last call, oldest first. Call once per frame. O(files).
-    pub fn take(&self) -> Vec<Result<IncomingFile, String>> {
+    pub fn take(&self) -> Vec<Result<IncomingFile, AppError>> {
         self.slot.try_borrow_mut().map(|mut v| std::mem::take(&mut *v)).unwrap_or_default()
     }
 
-    fn push(&self, item: Result<IncomingFile, String>) {
+    fn push(&self, item: Result<IncomingFile, AppError>) {
         if let Ok(mut v) = self.slot.try_borrow_mut() {
             v.push(item);
         }
@@ -54,16 +55,16 @@ impl FileInbox {
     pub fn open_picker(&self, ctx: &egui::Context) {
         #[cfg(target_arch = "wasm32")]
         if let Err(e) = web::open_picker(self.clone(), ctx.clone()) {
-            self.push(Err(format!("could not open the file picker: {e}")));
+            self.push(Err(AppError::Io(format!("could not open the file picker: {e}"))));
         }
         #[cfg(not(target_arch = "wasm32"))]
         {
             let _ = ctx;
             match std::env::var_os(OPEN_ENV) {
                 Some(path) => self.push(read_path(PathBuf::from(path))),
-                None => self.push(Err(format!(
+                None => self.push(Err(AppError::Io(format!(
                     "no file dialog in the native app: drop a file on the window or set {OPEN_ENV}=path"
-                ))),
+                )))),
             }
         }
     }
@@ -78,7 +79,7 @@ impl FileInbox {
             self.push(
                 file.bytes()
                     .map(|bytes| IncomingFile { name: name.clone(), bytes })
-                    .map_err(|e| format!("{name}: {e}")),
+                    .map_err(|e| AppError::Io(format!("{name}: {e}"))),
             );
             #[cfg(target_arch = "wasm32")]
             {
@@ -87,7 +88,7 @@ impl FileInbox {
                     let read = file.bytes_async().await;
                     inbox.push(
                         read.map(|bytes| IncomingFile { name: name.clone(), bytes })
-                            .map_err(|e| format!("{name}: {e}")),
+                            .map_err(|e| AppError::Io(format!("{name}: {e}"))),
                     );
                     ctx.request_repaint();
                 });
@@ -101,11 +102,11 @@ fn file_name(path: &std::path::Path) -> String {
 }
 
 #[cfg(not(target_arch = "wasm32"))]
-fn read_path(path: PathBuf) -> Result<IncomingFile, String> {
+fn read_path(path: PathBuf) -> Result<IncomingFile, AppError> {
     let name = file_name(&path);
     std::fs::read(&path)
         .map(|bytes| IncomingFile { name, bytes })
-        .map_err(|e| format!("could not read {}: {e}", path.display()))
+        .map_err(|e| AppError::Io(format!("could not read {}: {e}", path.display())))
 }
 
 /// Keeps only `[A-Za-z0-9._-]` of a file name (others become `_`); empty names become `download`.
@@ -118,8 +119,8 @@ pub fn safe_file_name(name: &str) -> String {
 }
 
 /// Saves `bytes` as a file called `name` ([`safe_file_name`]). Web: a Blob, an object URL and a
-/// clicked `<a download>`; returns `None`. Native: writes `./name` and returns its path. Errors: text.
-pub fn download(name: &str, bytes: &[u8]) -> Result<Option<PathBuf>, String> {
+/// clicked `<a download>`; returns `None`. Native: writes `./name` and returns its path. Errors: [`AppError::Io`].
+pub fn download(name: &str, bytes: &[u8]) -> Result<Option<PathBuf>, AppError> {
     let name = safe_file_name(name);
     #[cfg(target_arch = "wasm32")]
     {
@@ -130,7 +131,8 @@ pub fn download(name: &str, bytes: &[u8]) -> Result<Option<PathBuf>, String> {
     {
         let dir = std::env::current_dir().unwrap_or_else(|_| std::env::temp_dir());
         let path = dir.join(name);
-        std::fs::write(&path, bytes).map_err(|e| format!("could not write {}: {e}", path.display()))?;
+        std::fs::write(&path, bytes)
+            .map_err(|e| AppError::Io(format!("could not write {}: {e}", path.display())))?;
         Ok(Some(path))
     }
 }
@@ -148,16 +150,16 @@ pub fn url_fragment() -> Option<String> {
 }
 
 /// Replaces the URL fragment with `fragment` (web; `history.replaceState`, so no history entry and no
-/// reload). Native: no-op. Errors: text.
-pub fn set_url_fragment(fragment: &str) -> Result<(), String> {
+/// reload). Native: no-op. Errors: [`AppError::Io`].
+pub fn set_url_fragment(fragment: &str) -> Result<(), AppError> {
     #[cfg(target_arch = "wasm32")]
     {
-        let window = web_sys::window().ok_or("no window")?;
-        let history = window.history().map_err(|e| web::describe(&e))?;
+        let window = web_sys::window().ok_or_else(|| AppError::Io("no window".to_owned()))?;
+        let history = window.history().map_err(|e| AppError::Io(web::describe(&e)))?;
         let url = format!("#{fragment}");
         history
             .replace_state_with_url(&wasm_bindgen::JsValue::NULL, "", Some(&url))
-            .map_err(|e| web::describe(&e))
+            .map_err(|e| AppError::Io(web::describe(&e)))
     }
     #[cfg(not(target_arch = "wasm32"))]
     {
@@ -172,8 +174,8 @@ pub fn session_from_url() -> Option<Result<Session, ShareError>> {
     url_fragment().map(|f| decode_session(&f))
 }
 
-/// Writes `session` into the URL fragment as a [`crate::share`] link. Errors: text.
-pub fn session_to_url(session: &Session) -> Result<(), String> {
+/// Writes `session` into the URL fragment as a [`crate::share`] link. Errors: [`AppError::Io`].
+pub fn session_to_url(session: &Session) -> Result<(), AppError> {
     set_url_fragment(&encode_session(session))
 }
 
@@ -195,41 +197,41 @@ mod web {
     use eframe::wasm_bindgen::{JsCast as _, JsValue};
     use wasm_bindgen_futures::JsFuture;
 
-    use super::{ACCEPT, FileInbox, IncomingFile};
+    use super::{ACCEPT, AppError, FileInbox, IncomingFile};
 
     pub(super) fn describe(v: &JsValue) -> String {
         v.as_string().unwrap_or_else(|| format!("{v:?}"))
     }
 
-    fn document() -> Result<web_sys::Document, String> {
-        web_sys::window().and_then(|w| w.document()).ok_or_else(|| "no document".to_owned())
+    fn document() -> Result<web_sys::Document, AppError> {
+        web_sys::window().and_then(|w| w.document()).ok_or_else(|| AppError::Io("no document".to_owned()))
     }
 
-    pub(super) fn download(name: &str, bytes: &[u8]) -> Result<(), String> {
+    pub(super) fn download(name: &str, bytes: &[u8]) -> Result<(), AppError> {
         let parts = js_sys::Array::new();
         parts.push(&js_sys::Uint8Array::from(bytes));
         let options = web_sys::BlobPropertyBag::new();
         options.set_type("application/octet-stream");
         let blob = web_sys::Blob::new_with_u8_array_sequence_and_options(&parts, &options)
-            .map_err(|e| describe(&e))?;
-        let url = web_sys::Url::create_object_url_with_blob(&blob).map_err(|e| describe(&e))?;
+            .map_err(|e| AppError::Io(describe(&e)))?;
+        let url = web_sys::Url::create_object_url_with_blob(&blob).map_err(|e| AppError::Io(describe(&e)))?;
         let anchor = document()?
             .create_element("a")
-            .map_err(|e| describe(&e))?
+            .map_err(|e| AppError::Io(describe(&e)))?
             .dyn_into::<web_sys::HtmlAnchorElement>()
-            .map_err(|_| "not an <a>".to_owned())?;
+            .map_err(|_| AppError::Io("not an <a>".to_owned()))?;
         anchor.set_href(&url);
         anchor.set_download(name);
         anchor.click();
-        web_sys::Url::revoke_object_url(&url).map_err(|e| describe(&e))
+        web_sys::Url::revoke_object_url(&url).map_err(|e| AppError::Io(describe(&e)))
     }
 
-    pub(super) fn open_picker(inbox: FileInbox, ctx: egui::Context) -> Result<(), String> {
+    pub(super) fn open_picker(inbox: FileInbox, ctx: egui::Context) -> Result<(), AppError> {
         let input = document()?
             .create_element("input")
-            .map_err(|e| describe(&e))?
+            .map_err(|e| AppError::Io(describe(&e)))?
             .dyn_into::<web_sys::HtmlInputElement>()
-            .map_err(|_| "not an <input>".to_owned())?;
+            .map_err(|_| AppError::Io("not an <input>".to_owned()))?;
         input.set_type("file");
         input.set_accept(ACCEPT);
         let target = input.clone();
@@ -240,7 +242,9 @@ mod web {
                 let read = JsFuture::from(file.array_buffer()).await;
                 inbox.push(match read {
                     Ok(buffer) => Ok(IncomingFile { name, bytes: js_sys::Uint8Array::new(&buffer).to_vec() }),
-                    Err(e) => Err(format!("{name}: could not read the file ({})", describe(&e))),
+                    Err(e) => {
+                        Err(AppError::Io(format!("{name}: could not read the file ({})", describe(&e))))
+                    }
                 });
                 ctx.request_repaint();
             });
@@ -309,8 +313,8 @@ mod tests {
         std::fs::remove_file(path).unwrap();
         let inbox = FileInbox::default();
         assert!(inbox.take().is_empty());
-        inbox.push(Err("x".into()));
-        assert_eq!(inbox.clone().take(), vec![Err("x".to_owned())]);
+        inbox.push(Err(AppError::Io("x".to_owned())));
+        assert_eq!(inbox.clone().take(), vec![Err(AppError::Io("x".to_owned()))]);
         assert!(inbox.take().is_empty());
     }
 }

@@ -11,7 +11,7 @@ use eframe::wasm_bindgen::closure::Closure;
 use eframe::wasm_bindgen::{JsCast as _, JsValue};
 
 use super::bench::BenchKind;
-use super::{GpmdsApp, StatusSink};
+use super::{AppError, GpmdsApp, StatusSink};
 
 /// Id of the `<canvas>` in `web/index.html`.
 const CANVAS_ID: &str = "gpmds_canvas";
@@ -47,7 +47,7 @@ pub fn start() {
             Err(msg) => {
                 log::error!("gpmds failed to start: {msg}");
                 if let Ok(mut s) = sink.try_borrow_mut() {
-                    s.last_error = Some(msg.clone());
+                    s.last_error = Some(msg.to_string());
                 }
                 if let Some(el) = element(LOADING_ID) {
                     el.remove();
@@ -77,11 +77,11 @@ fn create_webgl2_context(canvas: &web_sys::HtmlCanvasElement) {
     }
 }
 
-async fn start_on_canvas(runner: &eframe::WebRunner, sink: StatusSink) -> Result<(), String> {
+async fn start_on_canvas(runner: &eframe::WebRunner, sink: StatusSink) -> Result<(), AppError> {
     let canvas = element(CANVAS_ID)
-        .ok_or_else(|| format!("no element #{CANVAS_ID} in the page"))?
+        .ok_or_else(|| AppError::Io(format!("no element #{CANVAS_ID} in the page")))?
         .dyn_into::<web_sys::HtmlCanvasElement>()
-        .map_err(|_| format!("#{CANVAS_ID} is not a <canvas>"))?;
+        .map_err(|_| AppError::Io(format!("#{CANVAS_ID} is not a <canvas>")))?;
     create_webgl2_context(&canvas);
     runner
         .start(
@@ -98,7 +98,7 @@ async fn start_on_canvas(runner: &eframe::WebRunner, sink: StatusSink) -> Result
             }),
         )
         .await
-        .map_err(|e| describe(&e))
+        .map_err(|e| AppError::Io(describe(&e)))
 }
 
 /// The scripted benchmark the page URL asks for (`?bench=draw` or `?bench=slider`), if any.
