@@ -7,6 +7,7 @@ use egui::emath::RectTransform;
 use egui::{Align2, Color32, FontId, Painter, Rect, Stroke, pos2};
 
 use super::canvas::screen_of;
+use super::layer::{Layer, PaintCx};
 use crate::geometry;
 
 /// Desired distance between ticks, in screen points.
@@ -84,6 +85,20 @@ pub fn paint(
             font.clone(),
             style.text,
         );
+    }
+}
+
+/// The grid, axes and tick labels (when [`super::controls::DisplaySettings::axes`] is on).
+pub struct Axes;
+
+impl Layer for Axes {
+    fn paint(&mut self, cx: &PaintCx<'_>) -> bool {
+        if cx.display.axes {
+            use super::palette::{AXIS, GRID, TEXT};
+            let style = AxesStyle { grid: GRID, axis: AXIS, text: TEXT };
+            paint(cx.painter, cx.rect, cx.visible, cx.scale, cx.to_screen, style);
+        }
+        false
     }
 }
 

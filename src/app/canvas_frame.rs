@@ -48,10 +48,6 @@ impl GpmdsApp {
 
         let painter = ui.painter_at(rect);
         let display = self.controls.display;
-        if display.axes {
-            let style = axes::AxesStyle { grid: palette::GRID, axis: palette::AXIS, text: palette::TEXT };
-            axes::paint(&painter, rect, visible, self.canvas.view.scale, &to_screen, style);
-        }
         let shown = self
             .jobs
             .live_params
@@ -64,83 +60,62 @@ impl GpmdsApp {
             spacing_px: display.spacing_px,
             coarse: self.doc.session.stroke_active() || self.jobs.live_params.is_running(),
         };
+        let scale = self.canvas.view.scale;
+        let Layers { cache, heat, convergence, point_sprite, particles, trajectories, .. } = &mut self.layers;
         if display.original_overlay {
             let base = self.doc.session.model().base();
-            self.layers.cache.refresh_base_lines(
-                self.doc.epoch,
-                display.spacing_px,
-                base,
-                visible,
-                self.canvas.view.scale,
-            );
+            cache.refresh_base_lines(self.doc.epoch, display.spacing_px, base, visible, scale);
         }
-        self.layers.cache.get(key, shown, visible, self.canvas.view.scale);
-        let rebuilt = self.layers.cache.rebuilt_last();
+        cache.get(key, shown, visible, scale);
+        let rebuilt = cache.rebuilt_last();
         if let Some((accepted, t_first)) = self.probe.accepted_at
             && let Some(b) = self.probe.bench.as_mut()
         {
             b.record_reflect(accepted, clock::now_ms() - t_first);
         }
-        let stamp = self.layers.cache.rebuilds();
-        let Some(data) = self.layers.cache.current() else { return };
-        let field = data.field(self.doc.session.model().base());
+        let stamp = cache.rebuilds();
+        let Some(data) = cache.current() else { return };
+        let cx = PaintCx {
+            ctx: ui.ctx(),
+            painter: &painter,
+            rect,
+            to_screen: &to_screen,
+            visible,
+            scale,
+            display,
+            now,
+            dt: f64::from(ui.input(|i| i.stable_dt)).clamp(0.0, 0.05),
+            session: &self.doc.session,
+            picked: self.doc.picked,
+            data,
+            field: data.field(self.doc.session.model().base()),
+            stamp,
+            base_lines: cache.base_lines(),
+            demos: self.io.data.loaded.as_ref(),
+        };
+        // Bottom to top; the groups are the bench's frame parts.
+        axes::Axes.paint(&cx);
+        let parts = &mut self.probe.parts;
         let mut lap = Lap::start();
-        self.layers.heat.paint(ui.ctx(), &painter, &data.grid, stamp, display.heat, &to_screen);
-        if display.convergence {
-            self.layers.convergence.paint(ui.ctx(), &painter, &to_screen);
+        for layer in [heat as &mut dyn Layer, convergence, &mut BaseFlow] {
+            layer.paint(&cx);
         }
-        if display.original_overlay {
-            let style = LineStyle { width: 1.0, colour: palette::ORIGINAL, arrows: None };
-            streamlines::paint_streamlines(&painter, self.layers.cache.base_lines(), &to_screen, style);
+        parts.heat = lap.split();
+        for layer in [&mut Flow as &mut dyn Layer, &mut Demos] {
+            layer.paint(&cx);
         }
-        let arrows =
-            display.arrows.then(|| (4.0 * display.spacing_px / (0.25 * display.spacing_px)) as usize);
-        let style = LineStyle { width: display.line_width, colour: palette::LINE, arrows };
-        self.probe.parts.heat = lap.split();
-        streamlines::paint_streamlines(&painter, &data.lines, &to_screen, style);
-        if let Some(demos) = &self.io.data.loaded {
-            demos.paint(&painter, |w| screen_of(&to_screen, w));
-        }
-        let streamlines = data.lines.len();
-        let render_ms = data.build_ms;
         if rebuilt {
-            self.probe.parts.grid = data.grid_ms as f32;
-            self.probe.parts.lines = (data.build_ms - data.grid_ms) as f32;
+            parts.grid = data.grid_ms as f32;
+            parts.lines = (data.build_ms - data.grid_ms) as f32;
         }
-        self.probe.parts.shapes = lap.split();
-        if display.particles {
-            let area = visible.expand(0.02);
-            let count = (f64::from(display.particle_density) * MAX_PARTICLES as f64 * f64::from(rect.area())
-                / 1.0e6) as usize;
-            let dt = f64::from(ui.input(|i| i.stable_dt)).clamp(0.0, 0.05);
-            self.layers.particles.step(&field, &area, count, dt);
-            self.layers.particles.paint(&painter, &field, &to_screen);
-        } else {
-            self.layers.particles.step(&field, &visible, 0, 0.0);
+        parts.shapes = lap.split();
+        particles.paint(&cx);
+        parts.particles = lap.split();
+        let mut moving = false;
+        for layer in [&mut Strokes as &mut dyn Layer, point_sprite, trajectories, &mut Attractor] {
+            moving |= layer.paint(&cx);
         }
-        self.probe.parts.particles = lap.split();
-
-        let point_from = self.doc.session.since_clear().points;
-        for stroke in self.strokes().iter().chain(self.doc.session.active_stroke()) {
-            paint_stroke(&painter, stroke, &to_screen);
-        }
-        if display.points {
-            let style = training::PointStyle { selected: palette::SELECTED, rejected: palette::REJECTED };
-            let sprite = self.layers.point_sprite.id(ui.ctx());
-            training::paint(
-                &painter,
-                self.doc.session.points(),
-                point_from,
-                self.doc.picked,
-                &to_screen,
-                style,
-                sprite,
-            );
-        }
-        let moving = trajectories::paint(&painter, &self.layers.trajectories, &to_screen, now);
-        if let Some(a) = self.attractor() {
-            legend::attractor_marker(&painter, screen_of(&to_screen, a), palette::ATTRACTOR);
-        }
+        let (streamlines, render_ms) = (data.lines.len(), data.build_ms);
         let style = legend::LegendStyle {
             background: palette::LEGEND_BG,
             text: palette::TEXT,
@@ -182,16 +157,20 @@ impl GpmdsApp {
             self.hover(&painter, rect, &response, &input, &to_screen);
         }
         self.probe.parts.shapes += lap.split();
+        let base = self.doc.session.model().base();
+        let field = self.layers.cache.current().map(|d| d.field(base));
         let converging = display.convergence
-            && self.layers.convergence.frame(
-                stamp,
-                &field,
-                self.doc.session.model().base(),
-                visible,
-                self.canvas.view.scale,
-                self.doc.session.model().settings().guards.blend_inner,
-                self.doc.session.stroke_active(),
-            );
+            && field.is_some_and(|field| {
+                self.layers.convergence.frame(
+                    stamp,
+                    &field,
+                    self.doc.session.model().base(),
+                    visible,
+                    self.canvas.view.scale,
+                    self.doc.session.model().settings().guards.blend_inner,
+                    self.doc.session.stroke_active(),
+                )
+            });
         self.probe.parts.convergence = lap.split();
         if moving
             || converging
@@ -270,18 +249,5 @@ impl GpmdsApp {
             b = b.union_point(lo).union_point(hi);
         }
         b
-    }
-}
-
-/// A raw demonstration: green line with a soft glow.
-fn paint_stroke(painter: &egui::Painter, stroke: &PenStroke, to_screen: &RectTransform) {
-    let pts: Vec<Pos2> =
-        stroke.samples.iter().filter_map(|s| Some(screen_of(to_screen, convert::planar(&s.x)?))).collect();
-    if pts.len() >= 2 {
-        painter.add(Shape::line(pts.clone(), Stroke::new(7.0, palette::RAW.gamma_multiply(0.18))));
-        painter.add(Shape::line(pts.clone(), Stroke::new(2.2, palette::RAW)));
-    }
-    if let Some(first) = pts.first() {
-        painter.circle(*first, 4.0, Color32::from_black_alpha(180), Stroke::new(1.5, palette::RAW));
     }
 }

@@ -28,6 +28,7 @@ use crate::convergence::{
 use crate::dynamics::BaseDynamics;
 
 use super::canvas::screen_of;
+use super::layer::{Layer, PaintCx};
 use crate::clock;
 use crate::geometry;
 use crate::render::GridField;
@@ -326,6 +327,15 @@ fn describe(v: CellVerdict) -> &'static str {
         CellVerdict::Stall => "stall (at rest, not at x*)",
         CellVerdict::TooSlow => "too slow (still moving)",
         CellVerdict::Diverged => "diverged",
+    }
+}
+
+impl Layer for ConvergenceLayer {
+    fn paint(&mut self, cx: &PaintCx<'_>) -> bool {
+        if cx.display.convergence {
+            ConvergenceLayer::paint(self, cx.ctx, cx.painter, cx.to_screen);
+        }
+        false
     }
 }
 

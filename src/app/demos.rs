@@ -16,6 +16,9 @@ use crate::metrics::{edot_with, vrmse_with};
 use crate::recorded::Demonstration2;
 use crate::session::Session;
 
+use super::canvas::screen_of;
+use super::layer::{Layer, PaintCx};
+
 /// First bytes of every MATLAB level-5 MAT-file.
 const MAT_MAGIC: &[u8] = b"MATLAB 5.0 MAT-file";
 /// Half-extent of the world box a loaded shape is scaled into.
@@ -371,6 +374,18 @@ pub fn demos_panel(ui: &mut Ui, state: &mut DemosState) -> DemosAction {
         ui.monospace(format!("Vrmse {:.3}   e_dot {:.3}", m.vrmse, m.edot));
     }
     action
+}
+
+/// The loaded demonstrations, if any.
+pub struct Demos;
+
+impl Layer for Demos {
+    fn paint(&mut self, cx: &PaintCx<'_>) -> bool {
+        if let Some(demos) = cx.demos {
+            demos.paint(cx.painter, |w| screen_of(cx.to_screen, w));
+        }
+        false
+    }
 }
 
 #[cfg(test)]

@@ -10,6 +10,7 @@ use crate::model::ModulationGrid;
 
 use super::canvas::screen_of;
 use super::colormap::{copper_overlay, diverging_overlay};
+use super::layer::{Layer, PaintCx};
 
 /// Which scalar the colour layer shows.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -102,5 +103,12 @@ impl HeatTexture {
         let rect = Rect::from_two_pos(screen_of(to_screen, [x0, y1]), screen_of(to_screen, [x1, y0]));
         let uv = Rect::from_min_max(pos2(0.0, 0.0), pos2(1.0, 1.0));
         painter.image(h.id(), rect, uv, Color32::WHITE);
+    }
+}
+
+impl Layer for HeatTexture {
+    fn paint(&mut self, cx: &PaintCx<'_>) -> bool {
+        HeatTexture::paint(self, cx.ctx, cx.painter, &cx.data.grid, cx.stamp, cx.display.heat, cx.to_screen);
+        false
     }
 }

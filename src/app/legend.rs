@@ -2,8 +2,11 @@
 
 use egui::{Align2, Color32, CornerRadius, FontId, Painter, Pos2, Rect, Stroke, StrokeKind, pos2, vec2};
 
+use super::canvas::screen_of;
 use super::colormap::{copper_overlay, diverging_overlay};
 use super::heatmap::HeatLayer;
+use super::layer::{Layer, PaintCx};
+use crate::dynamics::Dynamics as _;
 
 /// Colours the legend shares with the canvas painters.
 #[derive(Debug, Clone, Copy)]
@@ -139,4 +142,17 @@ pub fn paint(painter: &Painter, canvas: Rect, layer: HeatLayer, overlay: bool, s
         "launched trajectory",
     );
     rect
+}
+
+/// The attractor's marker.
+pub struct Attractor;
+
+impl Layer for Attractor {
+    fn paint(&mut self, cx: &PaintCx<'_>) -> bool {
+        let a = cx.session.model().attractor();
+        if let (Some(&x), Some(&y)) = (a.first(), a.get(1)) {
+            attractor_marker(cx.painter, screen_of(cx.to_screen, [x, y]), super::palette::ATTRACTOR);
+        }
+        false
+    }
 }

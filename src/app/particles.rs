@@ -11,6 +11,7 @@ use egui::{Color32, Painter, Shape, Stroke};
 use crate::dynamics::Dynamics;
 
 use super::canvas::screen_of;
+use super::layer::{Layer, PaintCx};
 use crate::geometry;
 
 /// Most particles (density 1).
@@ -92,6 +93,24 @@ impl Particles {
             shapes.push(Shape::line_segment([b, a], Stroke::new(1.6, c)));
         }
         painter.extend(shapes);
+    }
+}
+
+impl Layer for Particles {
+    /// Steps the particles on the render data's field and paints them; with the layer off, empties
+    /// the set.
+    fn paint(&mut self, cx: &PaintCx<'_>) -> bool {
+        if !cx.display.particles {
+            self.step(&cx.field, &cx.visible, 0, 0.0);
+            return false;
+        }
+        let area = cx.visible.expand(0.02);
+        let count =
+            (f64::from(cx.display.particle_density) * MAX_PARTICLES as f64 * f64::from(cx.rect.area())
+                / 1.0e6) as usize;
+        self.step(&cx.field, &area, count, cx.dt);
+        Particles::paint(self, cx.painter, &cx.field, cx.to_screen);
+        true
     }
 }
 

@@ -5,6 +5,7 @@ use egui::emath::RectTransform;
 use egui::{Color32, Painter, Pos2, Shape, Stroke, Vec2};
 
 use super::canvas::screen_of;
+use super::layer::{Layer, PaintCx};
 
 /// How streamlines are stroked.
 #[derive(Debug, Clone, Copy)]
@@ -50,4 +51,30 @@ fn arrowhead(at: Pos2, dir: Vec2, size: f32, colour: Color32) -> Shape {
     let tip = at + dir * size;
     let back = at - dir * size;
     Shape::convex_polygon(vec![tip, back + n * size * 0.75, back - n * size * 0.75], colour, Stroke::NONE)
+}
+
+/// The original dynamics' streamlines, faint (when the overlay is on).
+pub struct BaseFlow;
+
+impl Layer for BaseFlow {
+    fn paint(&mut self, cx: &PaintCx<'_>) -> bool {
+        if cx.display.original_overlay {
+            let style = LineStyle { width: 1.0, colour: super::palette::ORIGINAL, arrows: None };
+            paint_streamlines(cx.painter, cx.base_lines, cx.to_screen, style);
+        }
+        false
+    }
+}
+
+/// The reshaped flow's streamlines, with arrowheads if asked for.
+pub struct Flow;
+
+impl Layer for Flow {
+    fn paint(&mut self, cx: &PaintCx<'_>) -> bool {
+        let d = cx.display;
+        let arrows = d.arrows.then(|| (4.0 * d.spacing_px / (0.25 * d.spacing_px)) as usize);
+        let style = LineStyle { width: d.line_width, colour: super::palette::LINE, arrows };
+        paint_streamlines(cx.painter, &cx.data.lines, cx.to_screen, style);
+        false
+    }
 }

@@ -10,6 +10,7 @@ use egui::{
 use crate::session::PointRecord;
 
 use super::canvas::screen_of;
+use super::layer::{Layer, PaintCx};
 
 /// Point colours.
 #[derive(Debug, Clone, Copy)]
@@ -152,4 +153,17 @@ pub fn tooltip(painter: &Painter, canvas: Rect, p: Pos2, rec: &PointRecord, bg: 
     let r = Rect::from_min_size(min, size);
     painter.rect(r, 5.0, bg, Stroke::new(1.0, Color32::from_gray(90)), egui::StrokeKind::Inside);
     painter.galley(r.min + vec2(7.0, 5.0), galley, text);
+}
+
+/// The training points (selected and rejected, since the last clear), drawn with this sprite.
+impl Layer for DiscSprite {
+    fn paint(&mut self, cx: &PaintCx<'_>) -> bool {
+        if cx.display.points {
+            let style = PointStyle { selected: super::palette::SELECTED, rejected: super::palette::REJECTED };
+            let sprite = self.id(cx.ctx);
+            let from = cx.session.since_clear().points;
+            paint(cx.painter, cx.session.points(), from, cx.picked, cx.to_screen, style, sprite);
+        }
+        false
+    }
 }

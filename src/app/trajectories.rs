@@ -8,6 +8,7 @@ use crate::dynamics::Dynamics;
 use crate::integrate::{Method, RolloutParams, rollout};
 
 use super::canvas::screen_of;
+use super::layer::{Layer, PaintCx};
 
 /// Most trajectories kept at once (the oldest is dropped).
 pub const MAX_TRAJECTORIES: usize = 32;
@@ -82,6 +83,13 @@ pub fn paint(painter: &Painter, trajectories: &[Trajectory], to_screen: &RectTra
         painter.circle(p, 5.5, Color32::BLACK, Stroke::new(2.0, Color32::from_rgb(250, 250, 255)));
     }
     moving
+}
+
+/// The launched trajectories.
+impl Layer for Vec<Trajectory> {
+    fn paint(&mut self, cx: &PaintCx<'_>) -> bool {
+        paint(cx.painter, self, cx.to_screen, cx.now)
+    }
 }
 
 #[cfg(test)]
