@@ -83,6 +83,7 @@ pub mod gp;
 pub mod grid;
 pub mod guards;
 pub mod integrate;
+pub mod interactive;
 pub mod io;
 pub mod kernel;
 pub mod lasa;

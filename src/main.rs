@@ -2,7 +2,7 @@
 
 #[cfg(not(target_arch = "wasm32"))]
 fn main() -> eframe::Result {
-    let exit_after = match gpmds::app::exit_after::ExitAfter::from_env() {
+    let exit_after = match gpmds::interactive::exit_after::ExitAfter::from_env() {
         Ok(exit) => exit,
         Err(message) => {
             eprintln!("gpmds: {message}");
@@ -19,8 +19,9 @@ fn main() -> eframe::Result {
         options,
         Box::new(|cc| {
             gpmds::app::GpmdsApp::setup_context(&cc.egui_ctx);
-            let bench =
-                std::env::var("GPMDS_BENCH").ok().and_then(|v| gpmds::app::bench::BenchKind::from_name(&v));
+            let bench = std::env::var("GPMDS_BENCH")
+                .ok()
+                .and_then(|v| gpmds::interactive::bench::BenchKind::from_name(&v));
             let app = gpmds::app::GpmdsApp::new().restore(cc.storage).with_bench(bench);
             Ok(Box::new(app.with_exit_after(exit_after)))
         }),

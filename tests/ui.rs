@@ -341,7 +341,7 @@ fn a_scripted_run_closes_the_window_after_its_frames() {
             .is_some_and(|v| v.commands.contains(&egui::ViewportCommand::Close))
     };
     // Building the harness already runs a few frames; the count is well past them.
-    let exit = gpmds::app::exit_after::ExitAfter::parse("30").ok();
+    let exit = gpmds::interactive::exit_after::ExitAfter::parse("30").ok();
     let mut h = Harness::builder()
         .with_size(vec2(1200.0, 800.0))
         .build_ui_state(|ui, app: &mut GpmdsApp| app.show(ui, None), GpmdsApp::new().with_exit_after(exit));
@@ -391,7 +391,7 @@ fn until_converged(
     h: &mut Harness<'_, GpmdsApp>,
     passes: u64,
     cap: usize,
-) -> gpmds::app::convergence::ConvergenceStatus {
+) -> gpmds::interactive::status::ConvergenceStatus {
     for _ in 0..cap {
         h.step();
         if let Some(c) = h.state().status().convergence

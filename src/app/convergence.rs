@@ -19,11 +19,9 @@ use egui::{
     Align2, Color32, ColorImage, CornerRadius, FontId, Painter, Rect, Stroke, StrokeKind, TextureHandle,
     TextureOptions, pos2, vec2,
 };
-use serde::Serialize;
 
 use crate::convergence::{
-    CellVerdict, ConvergenceJob, ConvergenceMap, ConvergenceParams, ConvergenceTracker, VerdictCounts,
-    base_time_scale,
+    CellVerdict, ConvergenceJob, ConvergenceMap, ConvergenceParams, ConvergenceTracker, base_time_scale,
 };
 use crate::dynamics::BaseDynamics;
 
@@ -31,6 +29,7 @@ use super::canvas::screen_of;
 use super::layer::{Layer, PaintCx};
 use crate::clock;
 use crate::geometry;
+use crate::interactive::status::ConvergenceStatus;
 use crate::render::GridField;
 
 /// Side of a cell in screen points.
@@ -50,31 +49,6 @@ pub const PROGRESS_AFTER_MS: f64 = 300.0;
 struct PassKey {
     stamp: u64,
     view: [u64; 4],
-}
-
-/// The layer's state as published in the status (`window.gpmdsStatus().convergence`).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
-pub struct ConvergenceStatus {
-    /// Cells per verdict in the map on screen (all zero before the first pass).
-    pub counts: VerdictCounts,
-    /// Cells of the map on screen.
-    pub cells: usize,
-    /// Finished passes.
-    pub passes: u64,
-    /// A pass is computing (for a newer model or view than the one on screen).
-    pub running: bool,
-    /// Paused because a stroke is being drawn.
-    pub paused: bool,
-    /// Progress of the running pass in `[0, 1]` (1 when idle).
-    pub progress: f64,
-    /// Wall time of the last finished pass from its start, ms.
-    pub last_pass_ms: Option<f64>,
-    /// Rollout time spent on the last finished pass, ms (the rest of its wall time is other work).
-    pub last_pass_work_ms: Option<f64>,
-    /// RK4 steps of the map on screen.
-    pub steps: u64,
-    /// Horizon of the map on screen, in the field's time units.
-    pub horizon: f64,
 }
 
 /// Overlay colour of a verdict (premultiplied, translucent); reached cells are not shaded.

@@ -1,4 +1,5 @@
-//! Edits of the session from the pen and the history buttons; the app only follows them up.
+//! Edits of the session from the pen, the history buttons and the keyboard; the session does them,
+//! the app follows up.
 
 use super::*;
 
@@ -120,5 +121,42 @@ impl GpmdsApp {
             Err(e) => self.messages.fail(e),
         }
         self.doc.picked = None;
+    }
+
+    pub(super) fn keyboard(&mut self, ui: &Ui) {
+        // `?` (any layout: the key that types it) and F1 toggle the help; Escape closes help and
+        // drawer. Not while a text field has the keyboard.
+        if !ui.ctx().egui_wants_keyboard_input() {
+            let (help, escape) = ui.input_mut(|i| {
+                let question = i.consume_key(Modifiers::NONE, Key::Questionmark)
+                    || i.consume_key(Modifiers::SHIFT, Key::Questionmark);
+                (
+                    question || i.consume_key(Modifiers::NONE, Key::F1),
+                    i.consume_key(Modifiers::NONE, Key::Escape),
+                )
+            });
+            if help {
+                self.controls.help = !self.controls.help;
+            }
+            if escape {
+                self.controls.help = false;
+                self.layout.drawer_open = false;
+            }
+        }
+        let (redo, undo, delete) = ui.input_mut(|i| {
+            let redo = i.consume_key(Modifiers::COMMAND | Modifiers::SHIFT, Key::Z);
+            let undo = i.consume_key(Modifiers::COMMAND, Key::Z);
+            let delete =
+                i.consume_key(Modifiers::NONE, Key::Delete) || i.consume_key(Modifiers::NONE, Key::Backspace);
+            (redo, undo, delete)
+        });
+        if redo {
+            self.redo();
+        } else if undo {
+            self.undo();
+        }
+        if delete {
+            self.delete_picked();
+        }
     }
 }

@@ -1,4 +1,5 @@
-//! One frame: the panels (wide or narrow), then the canvas; keys, the bench's step, the status.
+//! One frame in order: the bench's step, the panels, their changes, the jobs, keys, the canvas, the
+//! help window, the status.
 
 use super::*;
 
@@ -89,78 +90,6 @@ impl GpmdsApp {
         self.scripted_exit(ui.ctx());
     }
 
-    /// The wide layout: the side panel of every control.
-    pub(super) fn side_panel(
-        &mut self,
-        ui: &mut Ui,
-        info: PanelInfo<'_>,
-        rects: &mut WidgetRects,
-    ) -> (Changes, DemosAction, SessionAction) {
-        egui::Panel::left("controls")
-            .resizable(false)
-            .exact_size(layout::PANEL_WIDTH)
-            .show(ui, |ui| {
-                egui::ScrollArea::vertical().show(ui, |ui| self.panel_contents(ui, info, rects)).inner
-            })
-            .inner
-    }
-
-    /// The narrow layout: the toolbar on top, the panel's contents in a drawer over the canvas.
-    pub(super) fn narrow_panels(
-        &mut self,
-        ui: &mut Ui,
-        info: PanelInfo<'_>,
-        rects: &mut WidgetRects,
-    ) -> (Changes, DemosAction, SessionAction) {
-        let history = info.history;
-        let bar = egui::Panel::top("toolbar").show(ui, |ui| {
-            layout::toolbar(ui, &mut self.controls, self.layout.drawer_open, history, info.examples, rects)
-        });
-        let (tools, top) = (bar.inner, bar.response.rect.bottom());
-        let screen = ui.max_rect();
-        let mut out = (Changes::default(), DemosAction::default(), SessionAction::default());
-        if self.layout.drawer_open && !self.io.picture.busy() {
-            let ctx = ui.ctx().clone();
-            let drawer = layout::drawer_rect(screen, top);
-            let beside = Rect::from_min_max(egui::pos2(drawer.right(), top), screen.max);
-            if layout::scrim(&ctx, beside) {
-                self.layout.drawer_open = false;
-            }
-            let info = PanelInfo { prefix: "drawer.", ..info };
-            out = layout::drawer(&ctx, drawer, |ui| self.panel_contents(ui, info, rects));
-            let r = drawer;
-            rects.insert("drawer".to_owned(), [r.min.x, r.min.y, r.max.x, r.max.y]);
-        }
-        if tools.menu {
-            self.layout.drawer_open = !self.layout.drawer_open;
-        }
-        if tools.help {
-            self.controls.help = !self.controls.help;
-        }
-        let changes = &mut out.0;
-        changes.undo |= tools.undo;
-        changes.picture |= tools.picture;
-        changes.example = changes.example.or(tools.example);
-        out
-    }
-
-    /// Everything the side panel (or the drawer) shows.
-    pub(super) fn panel_contents(
-        &mut self,
-        ui: &mut Ui,
-        info: PanelInfo<'_>,
-        rects: &mut WidgetRects,
-    ) -> (Changes, DemosAction, SessionAction) {
-        let seds_running = self.jobs.seds.is_some();
-        let changes = controls::panel(ui, &mut self.controls, info, rects);
-        ui.separator();
-        let data = demos::demos_panel(ui, &mut self.io.data);
-        ui.separator();
-        let session = session_section(ui, seds_running);
-        self.messages.show(ui);
-        (changes, data, session)
-    }
-
     /// Ends a scripted run ([`ExitAfter`]) once it is due: prints the final status on stderr and
     /// asks the window to close. Until then keeps frames coming.
     pub(super) fn scripted_exit(&mut self, ctx: &egui::Context) {
@@ -200,43 +129,6 @@ impl GpmdsApp {
                 self.apply_model(false);
             }
             BenchStep::Idle => {}
-        }
-    }
-
-    pub(super) fn keyboard(&mut self, ui: &Ui) {
-        // `?` (any layout: the key that types it) and F1 toggle the help; Escape closes help and
-        // drawer. Not while a text field has the keyboard.
-        if !ui.ctx().egui_wants_keyboard_input() {
-            let (help, escape) = ui.input_mut(|i| {
-                let question = i.consume_key(Modifiers::NONE, Key::Questionmark)
-                    || i.consume_key(Modifiers::SHIFT, Key::Questionmark);
-                (
-                    question || i.consume_key(Modifiers::NONE, Key::F1),
-                    i.consume_key(Modifiers::NONE, Key::Escape),
-                )
-            });
-            if help {
-                self.controls.help = !self.controls.help;
-            }
-            if escape {
-                self.controls.help = false;
-                self.layout.drawer_open = false;
-            }
-        }
-        let (redo, undo, delete) = ui.input_mut(|i| {
-            let redo = i.consume_key(Modifiers::COMMAND | Modifiers::SHIFT, Key::Z);
-            let undo = i.consume_key(Modifiers::COMMAND, Key::Z);
-            let delete =
-                i.consume_key(Modifiers::NONE, Key::Delete) || i.consume_key(Modifiers::NONE, Key::Backspace);
-            (redo, undo, delete)
-        });
-        if redo {
-            self.redo();
-        } else if undo {
-            self.undo();
-        }
-        if delete {
-            self.delete_picked();
         }
     }
 

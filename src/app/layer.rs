@@ -9,9 +9,9 @@ use egui::emath::RectTransform;
 use egui::{Painter, Rect};
 
 use super::controls::DisplaySettings;
-use super::demos::LoadedDemos;
 use crate::field::Streamline;
 use crate::geometry;
+use crate::interactive::demos::LoadedDemos;
 use crate::render::{FieldData, GridField};
 use crate::session::Session;
 

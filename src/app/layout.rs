@@ -5,7 +5,7 @@
 use egui::{Color32, Id, Order, Painter, Rect, RichText, Role, Sense, Stroke, Ui, WidgetInfo, pos2, vec2};
 
 use super::controls::{Controls, Mode, examples_section};
-use super::status::{WidgetRects, record};
+use crate::interactive::status::WidgetRects;
 
 /// Screens narrower than this (points, i.e. CSS pixels on the web) get the toolbar and the drawer.
 pub const NARROW_WIDTH: f32 = 700.0;
@@ -152,4 +152,10 @@ pub fn drawer<R>(ctx: &egui::Context, rect: Rect, add_contents: impl FnOnce(&mut
                 .inner
         })
         .inner
+}
+
+/// Records `response`'s rectangle as `prefix` + `name` in `rects` (published in the status).
+pub fn record(rects: &mut WidgetRects, prefix: &str, name: &str, response: &egui::Response) {
+    let r = response.rect;
+    rects.insert(format!("{prefix}{name}"), [r.min.x, r.min.y, r.max.x, r.max.y]);
 }

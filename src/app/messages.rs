@@ -3,8 +3,8 @@
 
 use egui::{Color32, Ui};
 
-use super::demos::DemosError;
 use super::picture::PictureError;
+use crate::interactive::demos::DemosError;
 
 /// Everything that can go wrong in the app; each message names what failed and why.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -25,9 +25,6 @@ pub enum AppError {
     /// words.
     #[error("{0}")]
     Io(String),
-    /// A setting from the environment or the page's address is not usable.
-    #[error("{0}")]
-    Setting(String),
     /// A job over frames gave up, in its own words.
     #[error("{0}")]
     Job(String),

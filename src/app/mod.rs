@@ -6,7 +6,6 @@
 //! tree, besides `src/main.rs`, that names egui.
 
 mod axes;
-pub mod bench;
 pub mod canvas;
 mod canvas_frame;
 mod colormap;
@@ -14,11 +13,8 @@ pub mod controls;
 pub mod convergence;
 mod convert;
 mod edits;
-pub mod examples;
-pub mod exit_after;
 mod files;
 mod frame;
-pub mod frame_parts;
 mod heatmap;
 mod help;
 pub mod hint;
@@ -26,13 +22,12 @@ mod layer;
 pub mod layout;
 mod legend;
 pub mod messages;
-mod params_change;
 mod particles;
 mod parts;
 pub mod picture;
 mod replay_job;
 mod settings;
-pub mod status;
+mod stats;
 mod streamlines;
 mod strokes;
 mod training;
@@ -41,7 +36,6 @@ mod trajectories;
 pub mod web;
 // Demonstrations, sharing and SEDS jobs (wt-appio).
 pub mod demos;
-pub mod seds_job;
 pub mod share_io;
 
 use crate::demonstration::DemoParams;
@@ -55,6 +49,7 @@ use egui::{Align2, FontId, Key, Modifiers, Pos2, Rect, Ui};
 
 use crate::clock;
 use crate::geometry;
+use crate::interactive::{bench, examples, exit_after, frame_parts, params_change, seds_job, status};
 use crate::render::FieldKey;
 use bench::{Bench, BenchKind, BenchStep};
 use canvas::{Sample, screen_of};
@@ -74,7 +69,8 @@ use streamlines::{BaseFlow, Flow};
 use strokes::Strokes;
 use trajectories::{MAX_TRAJECTORIES, Trajectory};
 
-use demos::{DemosAction, DemosState};
+use crate::interactive::demos::DemosState;
+use demos::DemosAction;
 use exit_after::ExitAfter;
 use seds_job::{JobState, SedsJob};
 

@@ -10,7 +10,6 @@ use super::bench::Bench;
 use super::canvas::{CanvasInteraction, View};
 use super::controls::{BaseSettings, FitProgress};
 use super::convergence::ConvergenceLayer;
-use super::demos::DemosState;
 use super::exit_after::ExitAfter;
 use super::frame_parts::FrameParts;
 use super::heatmap::HeatTexture;
@@ -24,6 +23,7 @@ use super::status::{FrameTimes, StatusReport, WidgetRects};
 use super::trajectories::Trajectory;
 use super::{hint, training};
 use crate::gp::HyperparameterFit;
+use crate::interactive::demos::DemosState;
 use crate::render::RenderCache;
 use crate::session::Session;
 

@@ -1,5 +1,5 @@
-//! Slider and button changes of the base system and the model, and the jobs they start (live
-//! hyperparameters, replays, the hyperparameter fit).
+//! The side panel (or the narrow screens' toolbar and drawer), what its changes do to the base
+//! system and the model, and the jobs they start (live hyperparameters, replays, the fit).
 
 use super::*;
 
@@ -265,5 +265,77 @@ impl GpmdsApp {
             self.controls.model.noise_std = r.params.noise_std;
             self.apply_model(false);
         }
+    }
+
+    /// The wide layout: the side panel of every control.
+    pub(super) fn side_panel(
+        &mut self,
+        ui: &mut Ui,
+        info: PanelInfo<'_>,
+        rects: &mut WidgetRects,
+    ) -> (Changes, DemosAction, SessionAction) {
+        egui::Panel::left("controls")
+            .resizable(false)
+            .exact_size(layout::PANEL_WIDTH)
+            .show(ui, |ui| {
+                egui::ScrollArea::vertical().show(ui, |ui| self.panel_contents(ui, info, rects)).inner
+            })
+            .inner
+    }
+
+    /// The narrow layout: the toolbar on top, the panel's contents in a drawer over the canvas.
+    pub(super) fn narrow_panels(
+        &mut self,
+        ui: &mut Ui,
+        info: PanelInfo<'_>,
+        rects: &mut WidgetRects,
+    ) -> (Changes, DemosAction, SessionAction) {
+        let history = info.history;
+        let bar = egui::Panel::top("toolbar").show(ui, |ui| {
+            layout::toolbar(ui, &mut self.controls, self.layout.drawer_open, history, info.examples, rects)
+        });
+        let (tools, top) = (bar.inner, bar.response.rect.bottom());
+        let screen = ui.max_rect();
+        let mut out = (Changes::default(), DemosAction::default(), SessionAction::default());
+        if self.layout.drawer_open && !self.io.picture.busy() {
+            let ctx = ui.ctx().clone();
+            let drawer = layout::drawer_rect(screen, top);
+            let beside = Rect::from_min_max(egui::pos2(drawer.right(), top), screen.max);
+            if layout::scrim(&ctx, beside) {
+                self.layout.drawer_open = false;
+            }
+            let info = PanelInfo { prefix: "drawer.", ..info };
+            out = layout::drawer(&ctx, drawer, |ui| self.panel_contents(ui, info, rects));
+            let r = drawer;
+            rects.insert("drawer".to_owned(), [r.min.x, r.min.y, r.max.x, r.max.y]);
+        }
+        if tools.menu {
+            self.layout.drawer_open = !self.layout.drawer_open;
+        }
+        if tools.help {
+            self.controls.help = !self.controls.help;
+        }
+        let changes = &mut out.0;
+        changes.undo |= tools.undo;
+        changes.picture |= tools.picture;
+        changes.example = changes.example.or(tools.example);
+        out
+    }
+
+    /// Everything the side panel (or the drawer) shows.
+    pub(super) fn panel_contents(
+        &mut self,
+        ui: &mut Ui,
+        info: PanelInfo<'_>,
+        rects: &mut WidgetRects,
+    ) -> (Changes, DemosAction, SessionAction) {
+        let seds_running = self.jobs.seds.is_some();
+        let changes = controls::panel(ui, &mut self.controls, info, rects);
+        ui.separator();
+        let data = demos::demos_panel(ui, &mut self.io.data);
+        ui.separator();
+        let session = session_section(ui, seds_running);
+        self.messages.show(ui);
+        (changes, data, session)
     }
 }

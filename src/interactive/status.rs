@@ -7,9 +7,9 @@ use std::collections::BTreeMap;
 
 use serde::Serialize;
 
-use super::convergence::ConvergenceStatus;
 use super::frame_parts::PartsSummary;
 use super::params_change::RefactorStatus;
+use crate::convergence::VerdictCounts;
 
 /// Ring buffer of the last `capacity` frame CPU times in milliseconds.
 ///
@@ -156,10 +156,29 @@ pub struct StatusReport {
 /// Screen rectangles of named controls, see [`StatusReport::widgets`].
 pub type WidgetRects = BTreeMap<String, [f32; 4]>;
 
-/// Records `response`'s rectangle as `prefix` + `name` in `rects`.
-pub fn record(rects: &mut WidgetRects, prefix: &str, name: &str, response: &egui::Response) {
-    let r = response.rect;
-    rects.insert(format!("{prefix}{name}"), [r.min.x, r.min.y, r.max.x, r.max.y]);
+/// The layer's state as published in the status (`window.gpmdsStatus().convergence`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct ConvergenceStatus {
+    /// Cells per verdict in the map on screen (all zero before the first pass).
+    pub counts: VerdictCounts,
+    /// Cells of the map on screen.
+    pub cells: usize,
+    /// Finished passes.
+    pub passes: u64,
+    /// A pass is computing (for a newer model or view than the one on screen).
+    pub running: bool,
+    /// Paused because a stroke is being drawn.
+    pub paused: bool,
+    /// Progress of the running pass in `[0, 1]` (1 when idle).
+    pub progress: f64,
+    /// Wall time of the last finished pass from its start, ms.
+    pub last_pass_ms: Option<f64>,
+    /// Rollout time spent on the last finished pass, ms (the rest of its wall time is other work).
+    pub last_pass_work_ms: Option<f64>,
+    /// RK4 steps of the map on screen.
+    pub steps: u64,
+    /// Horizon of the map on screen, in the field's time units.
+    pub horizon: f64,
 }
 
 /// Result of the scripted drawing benchmark.

@@ -5,7 +5,6 @@
 //! (`scripts/smoke-native`). Until then it requests a repaint every frame, so a still scene keeps
 //! counting. The web entry never sets it.
 
-use super::messages::AppError;
 use super::status::StatusReport;
 
 /// The environment variable the native entry reads.
@@ -13,6 +12,11 @@ pub const EXIT_ENV: &str = "GPMDS_EXIT_AFTER_FRAMES";
 
 /// Start of the stderr line that carries the final status as JSON.
 pub const STATUS_PREFIX: &str = "gpmds status: ";
+
+/// [`EXIT_ENV`] set to something other than a positive frame count (the value, quoted).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{EXIT_ENV}={0} is not a positive frame count")]
+pub struct BadFrameCount(pub String);
 
 /// When a scripted run closes the window: after this many frames (at least 1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -22,21 +26,19 @@ pub struct ExitAfter {
 
 impl ExitAfter {
     /// A positive frame count from text (surrounding spaces allowed). The error names the value.
-    pub fn parse(value: &str) -> Result<Self, AppError> {
+    pub fn parse(value: &str) -> Result<Self, BadFrameCount> {
         match value.trim().parse::<u64>() {
             Ok(frames) if frames > 0 => Ok(Self { frames }),
-            _ => Err(AppError::Setting(format!("{EXIT_ENV}={value:?} is not a positive frame count"))),
+            _ => Err(BadFrameCount(format!("{value:?}"))),
         }
     }
 
     /// From [`EXIT_ENV`]: `Ok(None)` when it is unset, an error when it is not a positive count.
-    pub fn from_env() -> Result<Option<Self>, AppError> {
+    pub fn from_env() -> Result<Option<Self>, BadFrameCount> {
         match std::env::var(EXIT_ENV) {
             Ok(value) => Self::parse(&value).map(Some),
             Err(std::env::VarError::NotPresent) => Ok(None),
-            Err(std::env::VarError::NotUnicode(value)) => {
-                Err(AppError::Setting(format!("{EXIT_ENV}={value:?} is not a positive frame count")))
-            }
+            Err(std::env::VarError::NotUnicode(value)) => Err(BadFrameCount(format!("{value:?}"))),
         }
     }
 

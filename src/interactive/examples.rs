@@ -5,7 +5,7 @@
 
 use crate::dynamics::Preset;
 
-use super::controls::{BaseKind, BaseSettings};
+use crate::start::{BaseKind, BaseSettings};
 
 /// A pen path: samples `(t, [x, y])` in time order.
 pub type PenPath = Vec<(f64, [f64; 2])>;

@@ -1,0 +1,414 @@
+//! Loaded demonstrations (a LASA `.mat` shape or a `demo,t,x,y` CSV): mapped into the canvas world,
+//! streamed into a [`Session`] a few pairs per frame, and scored against the model.
+//!
+//! Units: a file's coordinates `x_data` map to the world as `x_world = x_data / s` (velocities alike),
+//! the data's target (the origin, for LASA) landing on the world origin. `s` is chosen so the shape
+//! fits the default view (about `[-2, 2] x [-1.5, 1.5]`): `s = max(max|x| / 1.8, max|y| / 1.3)`.
+
+use thiserror::Error;
+
+use crate::demo_csv::{CsvDemos, CsvError, parse_csv_bytes};
+use crate::demonstration::TrainingPair;
+use crate::dynamics::Dynamics;
+use crate::lasa::{LasaError, parse_lasa};
+use crate::metrics::{edot_with, vrmse_with};
+use crate::recorded::Demonstration2;
+use crate::session::Session;
+
+/// First bytes of every MATLAB level-5 MAT-file.
+const MAT_MAGIC: &[u8] = b"MATLAB 5.0 MAT-file";
+/// Half-extent of the world box a loaded shape is scaled into.
+const FIT_HALF: [f64; 2] = [1.8, 1.3];
+
+/// Why a file could not be loaded as demonstrations.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum DemosError {
+    /// A MAT-file that is not a LASA shape.
+    #[error("{name}: {source}")]
+    Lasa {
+        /// File name.
+        name: String,
+        /// The parser's reason.
+        source: LasaError,
+    },
+    /// A text file that is not a `demo,t,x,y` recording.
+    #[error("{name}: {source}")]
+    Csv {
+        /// File name.
+        name: String,
+        /// The parser's reason.
+        source: CsvError,
+    },
+    /// A 3-D recording (the canvas is planar).
+    #[error("{name}: 3-D recordings (demo,t,x,y,z) cannot be shown on the planar canvas")]
+    Spatial {
+        /// File name.
+        name: String,
+    },
+    /// Every position is at the target, so no scale fits.
+    #[error("{name}: every position is at the target; nothing to show")]
+    Degenerate {
+        /// File name.
+        name: String,
+    },
+}
+
+/// Demonstrations in world units, with the data-units scale to map back. See the module docs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoadedDemos {
+    name: String,
+    world: Vec<Demonstration2>,
+    scale: f64,
+}
+
+impl LoadedDemos {
+    /// Parses `bytes` (a MAT v5 file if it starts with the MAT header, else CSV text) and scales the
+    /// demonstrations into the world. Errors: [`DemosError`]; nothing is kept on error. O(file size).
+    pub fn from_bytes(name: &str, bytes: &[u8]) -> Result<Self, DemosError> {
+        let demos = if bytes.starts_with(MAT_MAGIC) {
+            parse_lasa(name, bytes).map_err(|source| DemosError::Lasa { name: name.into(), source })?.demos
+        } else {
+            match parse_csv_bytes(bytes) {
+                Ok(CsvDemos::Planar(d)) => d,
+                Ok(CsvDemos::Spatial(_)) => return Err(DemosError::Spatial { name: name.into() }),
+                Err(source) => return Err(DemosError::Csv { name: name.into(), source }),
+            }
+        };
+        Self::from_data(name, demos)
+    }
+
+    /// Scales demonstrations given in data units (target at the origin). Errors:
+    /// [`DemosError::Degenerate`] if every position is at the origin. O(samples).
+    pub fn from_data(name: &str, demos: Vec<Demonstration2>) -> Result<Self, DemosError> {
+        let mut reach = [0.0f64; 2];
+        for p in demos.iter().flat_map(|d| &d.pos) {
+            reach = [reach[0].max(p[0].abs()), reach[1].max(p[1].abs())];
+        }
+        let scale = (reach[0] / FIT_HALF[0]).max(reach[1] / FIT_HALF[1]);
+        if !(scale > 0.0 && scale.is_finite()) {
+            return Err(DemosError::Degenerate { name: name.into() });
+        }
+        let shrink = |v: &[f64; 2]| [v[0] / scale, v[1] / scale];
+        let world = demos
+            .into_iter()
+            .map(|d| Demonstration2 {
+                t: d.t,
+                pos: d.pos.iter().map(shrink).collect(),
+                vel: d.vel.iter().map(shrink).collect(),
+                acc: d.acc.map(|a| a.iter().map(shrink).collect()),
+            })
+            .collect();
+        Ok(Self { name: name.into(), world, scale })
+    }
+
+    /// The file name it was loaded from.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The demonstrations in world units.
+    pub fn demos(&self) -> &[Demonstration2] {
+        &self.world
+    }
+
+    /// Data units per world unit `s`.
+    pub fn scale(&self) -> f64 {
+        self.scale
+    }
+
+    /// World point back in data units, `x_data = s x_world`. O(1).
+    pub fn to_data(&self, w: [f64; 2]) -> [f64; 2] {
+        [w[0] * self.scale, w[1] * self.scale]
+    }
+
+    /// Total number of samples.
+    pub fn sample_count(&self) -> usize {
+        self.world.iter().map(Demonstration2::len).sum()
+    }
+
+    /// Every `subsample`-th `(x, xdot)` of each demonstration (world units), one list per
+    /// demonstration; `subsample = 0` counts as 1. O(samples / subsample).
+    pub fn training_pairs(&self, subsample: usize) -> Vec<Vec<TrainingPair>> {
+        self.world
+            .iter()
+            .map(|d| {
+                d.pos
+                    .iter()
+                    .zip(&d.vel)
+                    .step_by(subsample.max(1))
+                    .map(|(x, v)| TrainingPair { x: x.to_vec(), xdot: v.to_vec() })
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// World bounding box `(min, max)` of every sample, for fitting the view. O(samples).
+    pub fn bounds(&self) -> ([f64; 2], [f64; 2]) {
+        let mut lo = [f64::INFINITY; 2];
+        let mut hi = [f64::NEG_INFINITY; 2];
+        for p in self.world.iter().flat_map(|d| &d.pos) {
+            lo = [lo[0].min(p[0]), lo[1].min(p[1])];
+            hi = [hi[0].max(p[0]), hi[1].max(p[1])];
+        }
+        (lo, hi)
+    }
+}
+
+/// Fit of a model to the loaded demonstrations ([`crate::metrics`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DemoMetrics {
+    /// Velocity RMSE in data units / s (world RMSE times `s`: the metric of the scaled model).
+    pub vrmse: f64,
+    /// Mean directional error `1 - cos`, in [0, 2].
+    pub edot: f64,
+}
+
+/// Vrmse and e_dot of `model` (world units) on `demos`, reported in data units. Errors: a model that
+/// is not planar. Cost: two model evaluations per sample.
+pub fn demo_metrics(demos: &LoadedDemos, model: &dyn Dynamics) -> crate::Result<DemoMetrics> {
+    if model.dim() != 2 {
+        return Err(crate::Error::DimensionMismatch {
+            what: "model dimension",
+            expected: 2,
+            got: model.dim(),
+        });
+    }
+    let field = |x: &[f64; 2]| {
+        let mut out = [0.0; 2];
+        model.velocity_into(x, &mut out);
+        out
+    };
+    let vrmse = vrmse_with(demos.demos(), field)? * demos.scale();
+    let edot = edot_with(demos.demos(), field)?;
+    Ok(DemoMetrics { vrmse, edot })
+}
+
+/// How far a [`Feeder`] is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FeedProgress {
+    /// Pairs offered so far.
+    pub offered: usize,
+    /// Pairs in total.
+    pub total: usize,
+    /// Everything has been offered.
+    pub done: bool,
+}
+
+/// Streams loaded demonstrations into a session, a few pairs per frame, so the user sees each point
+/// accepted or rejected. Each chunk enters as one [`Session::add_pairs`] stroke (undoable on its own);
+/// a new demonstration always starts a new chunk.
+#[derive(Debug, Clone)]
+pub struct Feeder {
+    queue: Vec<Vec<TrainingPair>>,
+    demo: usize,
+    next: usize,
+    offered: usize,
+    total: usize,
+}
+
+impl Feeder {
+    /// A feeder over every `subsample`-th sample of `demos`. O(samples / subsample).
+    pub fn new(demos: &LoadedDemos, subsample: usize) -> Self {
+        let queue = demos.training_pairs(subsample);
+        let total = queue.iter().map(Vec::len).sum();
+        Self { queue, demo: 0, next: 0, offered: 0, total }
+    }
+
+    /// Offers up to `per_frame` (at least 1) more pairs. On an error (a replay failure in the session)
+    /// the feeder stops and reports it; the session keeps the chunks already added. Cost: the session's
+    /// offer cost per pair.
+    pub fn step(&mut self, session: &mut Session, per_frame: usize) -> crate::Result<FeedProgress> {
+        let mut budget = per_frame.max(1);
+        while budget > 0 {
+            let Some(demo) = self.queue.get(self.demo) else { break };
+            if self.next >= demo.len() {
+                self.demo += 1;
+                self.next = 0;
+                continue;
+            }
+            let end = (self.next + budget).min(demo.len());
+            let chunk = demo[self.next..end].to_vec();
+            let n = chunk.len();
+            if let Err(e) = session.add_pairs(chunk) {
+                self.demo = self.queue.len();
+                return Err(e);
+            }
+            self.next = end;
+            self.offered += n;
+            budget -= n;
+        }
+        Ok(self.progress())
+    }
+
+    /// Progress without stepping.
+    pub fn progress(&self) -> FeedProgress {
+        FeedProgress { offered: self.offered, total: self.total, done: self.offered >= self.total }
+    }
+}
+
+/// What the demonstrations panel shows and owns.
+#[derive(Debug, Clone)]
+pub struct DemosState {
+    /// The loaded file, if any.
+    pub loaded: Option<LoadedDemos>,
+    /// Streaming in progress.
+    pub feeder: Option<Feeder>,
+    /// Last computed metrics (the app recomputes them when the model changes).
+    pub metrics: Option<DemoMetrics>,
+    /// Offer every `subsample`-th sample (>= 1).
+    pub subsample: usize,
+    /// Pairs offered per frame while feeding (>= 1).
+    pub per_frame: usize,
+}
+
+impl Default for DemosState {
+    fn default() -> Self {
+        Self { loaded: None, feeder: None, metrics: None, subsample: 10, per_frame: 4 }
+    }
+}
+
+impl DemosState {
+    /// Loads a file; on error keeps the previous demonstrations.
+    pub fn load(&mut self, name: &str, bytes: &[u8]) -> Result<(), DemosError> {
+        let d = LoadedDemos::from_bytes(name, bytes)?;
+        self.loaded = Some(d);
+        self.feeder = None;
+        self.metrics = None;
+        Ok(())
+    }
+
+    /// Starts streaming the loaded demonstrations (no-op without any).
+    pub fn start_feed(&mut self) {
+        self.feeder = self.loaded.as_ref().map(|d| Feeder::new(d, self.subsample));
+    }
+
+    /// Advances the feeder one frame; returns true if the session changed. An error stops the
+    /// feeding (the session may have changed).
+    pub fn feed_frame(&mut self, session: &mut Session) -> crate::Result<bool> {
+        let Some(feeder) = self.feeder.as_mut() else { return Ok(false) };
+        let before = feeder.progress().offered;
+        match feeder.step(session, self.per_frame) {
+            Ok(p) => {
+                if p.done {
+                    self.feeder = None;
+                }
+                Ok(p.offered > before)
+            }
+            Err(e) => {
+                self.feeder = None;
+                Err(e)
+            }
+        }
+    }
+
+    /// Recomputes [`DemosState::metrics`] for `model` (call when the model's revision changes).
+    pub fn refresh_metrics(&mut self, model: &dyn Dynamics) {
+        self.metrics = self.loaded.as_ref().and_then(|d| demo_metrics(d, model).ok());
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::print_stdout)]
+    use super::*;
+    use crate::demonstration::DemoParams;
+    use crate::dynamics::{BaseDynamics, LinearDynamics};
+    use crate::model::ModelSettings;
+    use std::fmt::Write as _;
+
+    /// Two arcs in "mm" ending at the origin, as CSV text, 100 samples each.
+    pub(crate) fn synthetic_csv() -> String {
+        let mut s = String::from("demo,t,x,y\n");
+        for (k, lift) in [(0, 30.0), (1, 36.0)] {
+            for i in 0..100 {
+                let u = i as f64 / 99.0;
+                let (x, y) = (-60.0 * (1.0 - u), lift * (std::f64::consts::PI * u).sin() * (1.0 - u));
+                writeln!(s, "{k},{},{x},{y}", u * 2.0).unwrap();
+            }
+        }
+        s
+    }
+
+    fn session() -> Session {
+        let base = BaseDynamics::Linear(LinearDynamics::planar(1.0, 0.0, [0.0, 0.0]).unwrap());
+        Session::new(base, ModelSettings::default(), DemoParams::default()).unwrap()
+    }
+
+    #[test]
+    fn csv_loads_scaled_into_the_view() {
+        let d = LoadedDemos::from_bytes("arcs.csv", synthetic_csv().as_bytes()).unwrap();
+        assert_eq!(d.demos().len(), 2);
+        assert_eq!(d.sample_count(), 200);
+        let (lo, hi) = d.bounds();
+        assert!(lo[0] >= -1.8 - 1e-9 && hi[0] <= 1.8 + 1e-9 && lo[1] >= -1.3 - 1e-9 && hi[1] <= 1.3 + 1e-9);
+        assert!((lo[0] + 1.8).abs() < 1e-9, "the wider axis fills the box: {lo:?}");
+        let p = d.demos()[0].pos[10];
+        let back = d.to_data(p);
+        assert!((back[0] + 60.0 * (1.0 - 10.0 / 99.0)).abs() < 1e-9);
+        assert_eq!(d.training_pairs(10)[0].len(), 10);
+    }
+
+    #[test]
+    fn corrupt_files_are_errors_and_keep_the_previous_demos() {
+        let mut state = DemosState::default();
+        assert!(state.load("arcs.csv", synthetic_csv().as_bytes()).is_ok());
+        let before = state.loaded.clone();
+        let mut mat = b"MATLAB 5.0 MAT-file, garbage".to_vec();
+        mat.resize(200, 0);
+        let zero = "demo,t,x,y\na,0,0,0\na,1,0,0\n";
+        for (name, bytes) in [
+            ("bad.mat", mat),
+            ("bad.csv", b"hello".to_vec()),
+            ("bin", vec![0xff, 0xfe, 0x00]),
+            ("3d.csv", b"demo,t,x,y,z\na,0,1,1,1\na,1,0,0,0\n".to_vec()),
+            ("zero.csv", zero.as_bytes().to_vec()),
+            ("empty", Vec::new()),
+        ] {
+            let msg = state.load(name, &bytes).unwrap_err().to_string();
+            assert!(msg.starts_with(name), "{msg}");
+            assert_eq!(state.loaded, before);
+        }
+    }
+
+    #[test]
+    fn feeder_streams_every_pair_and_improves_the_fit() {
+        let d = LoadedDemos::from_bytes("arcs.csv", synthetic_csv().as_bytes()).unwrap();
+        let mut s = session();
+        let before = demo_metrics(&d, s.model()).unwrap();
+        let mut feeder = Feeder::new(&d, 5);
+        let total = feeder.progress().total;
+        assert_eq!(total, 40);
+        let mut frames = 0;
+        loop {
+            let p = feeder.step(&mut s, 3).unwrap();
+            frames += 1;
+            assert!(p.offered <= 3 * frames);
+            if p.done {
+                break;
+            }
+        }
+        assert!(frames >= total / 3);
+        assert_eq!(s.counts().collected, total);
+        let after = demo_metrics(&d, s.model()).unwrap();
+        assert!(after.vrmse < 0.8 * before.vrmse, "{before:?} -> {after:?}");
+        assert!(after.edot < before.edot, "{before:?} -> {after:?}");
+    }
+
+    #[test]
+    fn real_lasa_shape_loads_when_present() {
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/lasa");
+        let Ok(bytes) = std::fs::read(format!("{dir}/Angle.mat")) else {
+            println!("skipping: ../shared/lasa not found");
+            return;
+        };
+        let d = LoadedDemos::from_bytes("Angle.mat", &bytes).unwrap();
+        assert_eq!(d.demos().len(), 7);
+        assert!(d.scale() > 10.0 && d.scale() < 60.0, "{}", d.scale());
+        let (lo, hi) = d.bounds();
+        assert!(lo[0] >= -1.81 && hi[0] <= 1.81 && lo[1] >= -1.31 && hi[1] <= 1.31);
+        let mut truncated = bytes.clone();
+        truncated.truncate(bytes.len() / 2);
+        assert!(matches!(LoadedDemos::from_bytes("Angle.mat", &truncated), Err(DemosError::Lasa { .. })));
+    }
+}
