@@ -433,7 +433,7 @@ impl<'a> Reader<'a> {
     }
 
     /// Reads the next element and requires one of the `allowed` types.
-    fn expect(&mut self, allowed: &[u32], what: &'static str) -> Result<Element<'a>, MatError> {
+    fn next_of(&mut self, allowed: &[u32], what: &'static str) -> Result<Element<'a>, MatError> {
         let el = self.element(what)?;
         if allowed.contains(&el.ty) {
             Ok(el)
@@ -470,7 +470,7 @@ pub fn read_mat(bytes: &[u8]) -> Result<Vec<(String, MatValue)>, MatError> {
                 let inner_ctx = Ctx { inflated_from: Some(el.data_at), ..ctx };
                 let mut inner = Reader::new(&inflated, 0, inner_ctx);
                 while !inner.at_end() {
-                    let e = inner.expect(&[MI_MATRIX], "compressed variable")?;
+                    let e = inner.next_of(&[MI_MATRIX], "compressed variable")?;
                     vars.push(parse_matrix(&e, inner_ctx, 0)?);
                 }
             }
@@ -594,7 +594,7 @@ fn parse_matrix(el: &Element<'_>, ctx: Ctx, depth: usize) -> Result<(String, Mat
     let mut r = Reader::new(el.data, el.data_at, ctx);
 
     let flags_at = r.offset();
-    let flags_el = r.expect(&[MI_UINT32], "array flags")?;
+    let flags_el = r.next_of(&[MI_UINT32], "array flags")?;
     let Some(word) = flags_el.data.get(0..4) else {
         return Err(MatError::Inconsistent {
             at: flags_at,
@@ -607,7 +607,7 @@ fn parse_matrix(el: &Element<'_>, ctx: Ctx, depth: usize) -> Result<(String, Mat
     let logical = flags & FLAG_LOGICAL != 0;
 
     let dims_at = r.offset();
-    let dims_el = r.expect(&[MI_INT32], "dimensions")?;
+    let dims_el = r.next_of(&[MI_INT32], "dimensions")?;
     let raw_dims = numbers(&dims_el, ctx, "dimensions")?;
     if raw_dims.len() < 2 {
         return Err(MatError::Inconsistent {
@@ -626,14 +626,14 @@ fn parse_matrix(el: &Element<'_>, ctx: Ctx, depth: usize) -> Result<(String, Mat
         });
     };
 
-    let name_el = r.expect(&[MI_INT8, MI_UINT8, MI_UTF8], "array name")?;
+    let name_el = r.next_of(&[MI_INT8, MI_UINT8, MI_UTF8], "array name")?;
     let name = String::from_utf8_lossy(name_el.data).into_owned();
 
     let value = match class {
         1 => {
             let mut items = Vec::with_capacity(numel.min(r.remaining() / 8));
             for _ in 0..numel {
-                let cell = r.expect(&[MI_MATRIX], "cell element")?;
+                let cell = r.next_of(&[MI_MATRIX], "cell element")?;
                 items.push(parse_matrix(&cell, ctx, depth + 1)?.1);
             }
             MatValue::Cell { dims, items }
@@ -697,7 +697,7 @@ fn parse_struct(
     numel: usize,
 ) -> Result<MatValue, MatError> {
     let len_at = r.offset();
-    let len_el = r.expect(&[MI_INT32], "field name length")?;
+    let len_el = r.next_of(&[MI_INT32], "field name length")?;
     let name_len = match numbers(&len_el, ctx, "field name length")?.as_slice() {
         [n] if *n >= 0.0 => *n as usize,
         other => {
@@ -708,7 +708,7 @@ fn parse_struct(
         }
     };
     let names_at = r.offset();
-    let names_el = r.expect(&[MI_INT8, MI_UINT8], "field names")?;
+    let names_el = r.next_of(&[MI_INT8, MI_UINT8], "field names")?;
     let names = names_el.data;
     let fields: Vec<String> = if names.is_empty() {
         Vec::new()
@@ -734,7 +734,7 @@ fn parse_struct(
     };
     let mut values = Vec::with_capacity(count.min(r.remaining() / 8));
     for _ in 0..count {
-        let el = r.expect(&[MI_MATRIX], "struct field value")?;
+        let el = r.next_of(&[MI_MATRIX], "struct field value")?;
         values.push(parse_matrix(&el, ctx, depth + 1)?.1);
     }
     Ok(MatValue::Struct { dims, fields, values })
