@@ -69,9 +69,11 @@
 #[cfg(feature = "app")]
 pub mod app;
 pub mod cholesky;
+pub mod clock;
 pub mod convergence;
 pub mod demo_csv;
 pub mod demonstration;
+pub mod draw_script;
 pub mod dynamics;
 pub mod error;
 pub mod evaluation;
@@ -81,6 +83,7 @@ pub mod gp;
 pub mod grid;
 pub mod guards;
 pub mod integrate;
+pub mod interactive;
 pub mod io;
 pub mod kernel;
 pub mod lasa;
@@ -89,6 +92,7 @@ pub mod metrics;
 pub mod model;
 pub mod modulation;
 pub mod recorded;
+pub mod render;
 pub mod scaling;
 pub mod seds;
 pub mod selection;
@@ -96,5 +100,6 @@ pub mod session;
 pub mod share;
 pub mod spatial;
 pub mod stability;
+pub mod start;
 
 pub use error::{Error, Result};

@@ -50,8 +50,8 @@ fn left_drag_on_the_canvas_captures_a_stroke_in_world_coordinates() {
     let samples = &app.strokes()[0].samples;
     assert!(samples.len() >= 15, "only {} samples", samples.len());
     // World coordinates: the ends map back to the screen points that were dragged.
-    let first = app.world_to_screen(samples[0].x).unwrap();
-    let last = app.world_to_screen(samples[samples.len() - 1].x).unwrap();
+    let first = app.world_to_screen(&samples[0].x).unwrap();
+    let last = app.world_to_screen(&samples[samples.len() - 1].x).unwrap();
     assert!(first.distance(a) < 1.5, "first sample at {first:?}, pressed at {a:?}");
     assert!(last.distance(b) < 1.5, "last sample at {last:?}, released at {b:?}");
     assert!(samples[samples.len() - 1].x[1] < samples[0].x[1]);
@@ -171,7 +171,7 @@ fn panning_moves_the_view_but_not_the_stroke_and_undo_removes_it() {
     let mut h = harness();
     left_drag(&mut h, pos2(500.0, 400.0), pos2(700.0, 300.0), 10);
     let stroke = h.state().strokes()[0].clone();
-    let screen_before = h.state().world_to_screen(stroke.samples[0].x).unwrap();
+    let screen_before = h.state().world_to_screen(&stroke.samples[0].x).unwrap();
 
     // Middle-drag by (+80, +40) points: pans, draws nothing.
     let (m0, m1) = (pos2(800.0, 600.0), pos2(880.0, 640.0));
@@ -190,7 +190,7 @@ fn panning_moves_the_view_but_not_the_stroke_and_undo_removes_it() {
     let app = h.state();
     assert_eq!(app.strokes().len(), 1, "a middle drag must not add a stroke");
     assert_eq!(app.strokes()[0], stroke, "world coordinates must not change with the view");
-    let screen_after = app.world_to_screen(stroke.samples[0].x).unwrap();
+    let screen_after = app.world_to_screen(&stroke.samples[0].x).unwrap();
     let moved: Vec2 = screen_after - screen_before;
     assert!((moved - vec2(80.0, 40.0)).length() < 2.0, "content moved by {moved:?}");
 
@@ -208,8 +208,8 @@ fn zoom_about_the_pointer_keeps_the_world_point_under_it() {
     h.hover_at(anchor);
     h.run_steps(2);
     let w_before = h.state().screen_to_world(anchor).unwrap();
-    let end = h.state().strokes()[0].samples.last().unwrap().x;
-    let d_before = h.state().world_to_screen(end).unwrap().distance(anchor);
+    let end = h.state().strokes()[0].samples.last().unwrap().x.clone();
+    let d_before = h.state().world_to_screen(&end).unwrap().distance(anchor);
 
     h.event(Event::Zoom(2.0));
     h.run_steps(2);
@@ -217,7 +217,7 @@ fn zoom_about_the_pointer_keeps_the_world_point_under_it() {
     let app = h.state();
     let w_after = app.screen_to_world(anchor).unwrap();
     assert!((w_after[0] - w_before[0]).abs() < 1e-3 && (w_after[1] - w_before[1]).abs() < 1e-3);
-    let d_after = app.world_to_screen(end).unwrap().distance(anchor);
+    let d_after = app.world_to_screen(&end).unwrap().distance(anchor);
     assert!((d_after / d_before - 2.0).abs() < 0.02, "distance {d_before} -> {d_after}");
     assert_eq!(app.strokes().len(), 1, "zooming must not draw");
 }
@@ -262,7 +262,7 @@ fn loading_a_corrupt_session_changes_nothing_and_shows_an_error() {
             before,
             "{name} changed the state"
         );
-        let message = app.data().error.clone().expect("an error message");
+        let message = app.messages().error().map(ToString::to_string).expect("an error message");
         assert!(message.contains(name), "{message}");
         // The message is on screen.
         assert!(h.query_all_by_label_contains(name).count() >= 1, "{name}: no message on screen");
@@ -296,7 +296,7 @@ fn loaded_demonstrations_feed_the_gp_frame_by_frame() {
     let mut h = harness();
     h.state_mut().open_bytes("arcs.csv", csv.as_bytes());
     h.run_steps(2);
-    assert!(h.state().data().loaded.is_some() && h.state().data().error.is_none());
+    assert!(h.state().data().loaded.is_some() && h.state().messages().error().is_none());
     h.get_by_label("Feed").click();
     h.run_steps(3);
     let early = h.state().status().collected;
@@ -316,7 +316,7 @@ fn learn_seds_from_loaded_demonstrations_switches_the_base_across_frames() {
     h.run_steps(2);
     h.get_by_label("Learn SEDS").click();
     h.run_steps(2);
-    assert!(h.state().data().seds_status.as_deref().is_some_and(|s| s.starts_with("SEDS")));
+    assert!(h.state().messages().job().is_some_and(|s| s.starts_with("SEDS")));
     let mut frames = 0;
     while !matches!(h.state().model().base(), gpmds::dynamics::BaseDynamics::Seds(_)) && frames < 400 {
         h.step();
@@ -341,7 +341,7 @@ fn a_scripted_run_closes_the_window_after_its_frames() {
             .is_some_and(|v| v.commands.contains(&egui::ViewportCommand::Close))
     };
     // Building the harness already runs a few frames; the count is well past them.
-    let exit = gpmds::app::exit_after::ExitAfter::parse("30").ok();
+    let exit = gpmds::interactive::exit_after::ExitAfter::parse("30").ok();
     let mut h = Harness::builder()
         .with_size(vec2(1200.0, 800.0))
         .build_ui_state(|ui, app: &mut GpmdsApp| app.show(ui, None), GpmdsApp::new().with_exit_after(exit));
@@ -391,7 +391,7 @@ fn until_converged(
     h: &mut Harness<'_, GpmdsApp>,
     passes: u64,
     cap: usize,
-) -> gpmds::app::convergence::ConvergenceStatus {
+) -> gpmds::interactive::status::ConvergenceStatus {
     for _ in 0..cap {
         h.step();
         if let Some(c) = h.state().status().convergence
@@ -638,7 +638,7 @@ fn on_a_phone_a_stroke_started_at_a_quarter_of_the_width_draws() {
     left_drag(&mut h, a, b, 16);
     let app = h.state();
     assert_eq!(app.strokes().len(), 1);
-    let first = app.world_to_screen(app.strokes()[0].samples[0].x).unwrap();
+    let first = app.world_to_screen(&app.strokes()[0].samples[0].x).unwrap();
     assert!(first.distance(a) < 1.5, "first sample at {first:?}");
 }
 

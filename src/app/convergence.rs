@@ -19,18 +19,18 @@ use egui::{
     Align2, Color32, ColorImage, CornerRadius, FontId, Painter, Rect, Stroke, StrokeKind, TextureHandle,
     TextureOptions, pos2, vec2,
 };
-use serde::Serialize;
 
 use crate::convergence::{
-    CellVerdict, ConvergenceJob, ConvergenceMap, ConvergenceParams, ConvergenceTracker, VerdictCounts,
-    base_time_scale,
+    CellVerdict, ConvergenceJob, ConvergenceMap, ConvergenceParams, ConvergenceTracker, base_time_scale,
 };
 use crate::dynamics::BaseDynamics;
-use crate::geometry::Rect as WorldBox;
 
-use super::canvas::{WorldRect, screen_of};
-use super::clock;
-use super::render::GridField;
+use super::canvas::screen_of;
+use super::layer::{Layer, PaintCx};
+use crate::clock;
+use crate::geometry;
+use crate::interactive::status::ConvergenceStatus;
+use crate::render::GridField;
 
 /// Side of a cell in screen points.
 pub const CELL_PX: f64 = 20.0;
@@ -49,31 +49,6 @@ pub const PROGRESS_AFTER_MS: f64 = 300.0;
 struct PassKey {
     stamp: u64,
     view: [u64; 4],
-}
-
-/// The layer's state as published in the status (`window.gpmdsStatus().convergence`).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
-pub struct ConvergenceStatus {
-    /// Cells per verdict in the map on screen (all zero before the first pass).
-    pub counts: VerdictCounts,
-    /// Cells of the map on screen.
-    pub cells: usize,
-    /// Finished passes.
-    pub passes: u64,
-    /// A pass is computing (for a newer model or view than the one on screen).
-    pub running: bool,
-    /// Paused because a stroke is being drawn.
-    pub paused: bool,
-    /// Progress of the running pass in `[0, 1]` (1 when idle).
-    pub progress: f64,
-    /// Wall time of the last finished pass from its start, ms.
-    pub last_pass_ms: Option<f64>,
-    /// Rollout time spent on the last finished pass, ms (the rest of its wall time is other work).
-    pub last_pass_work_ms: Option<f64>,
-    /// RK4 steps of the map on screen.
-    pub steps: u64,
-    /// Horizon of the map on screen, in the field's time units.
-    pub horizon: f64,
 }
 
 /// Overlay colour of a verdict (premultiplied, translucent); reached cells are not shaded.
@@ -129,7 +104,7 @@ impl ConvergenceLayer {
         stamp: u64,
         field: &GridField<'_>,
         base: &BaseDynamics,
-        visible: WorldRect,
+        visible: geometry::Rect,
         scale: f64,
         blend_inner: f64,
         drawing: bool,
@@ -138,7 +113,7 @@ impl ConvergenceLayer {
         if drawing {
             return false;
         }
-        let view = [visible.min[0], visible.min[1], visible.max[0], visible.max[1]].map(f64::to_bits);
+        let view = [visible.min()[0], visible.min()[1], visible.max()[0], visible.max()[1]].map(f64::to_bits);
         let key = PassKey { stamp, view };
         if self.tracker.needs(&key) {
             match Self::job(base, visible, scale, blend_inner) {
@@ -171,11 +146,11 @@ impl ConvergenceLayer {
     /// A job over `visible` with cells of about [`CELL_PX`] points.
     fn job(
         base: &BaseDynamics,
-        visible: WorldRect,
+        visible: geometry::Rect,
         scale: f64,
         blend_inner: f64,
     ) -> crate::Result<ConvergenceJob> {
-        let rect = WorldBox::new(visible.min, visible.max)?;
+        let rect = visible;
         let [w, h] = visible.size();
         let cells = |len: f64| ((len * scale / CELL_PX).round() as usize).clamp(1, MAX_CELLS);
         let (nx, ny) = (cells(w), cells(h));
@@ -326,6 +301,15 @@ fn describe(v: CellVerdict) -> &'static str {
         CellVerdict::Stall => "stall (at rest, not at x*)",
         CellVerdict::TooSlow => "too slow (still moving)",
         CellVerdict::Diverged => "diverged",
+    }
+}
+
+impl Layer for ConvergenceLayer {
+    fn paint(&mut self, cx: &PaintCx<'_>) -> bool {
+        if cx.display.convergence {
+            ConvergenceLayer::paint(self, cx.ctx, cx.painter, cx.to_screen);
+        }
+        false
     }
 }
 
