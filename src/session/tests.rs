@@ -250,7 +250,9 @@ fn funnel_rows_leave_every_point_on_its_own_gp_row() {
     s.undo().unwrap();
     s.redo().unwrap();
     assert_eq!(fingerprint(&s), before);
+}
 
+#[test]
 fn strokes_keep_their_pen_samples_through_undo_redo_replay_and_clear() {
     let mut s = session();
     s.begin_stroke().unwrap();
