@@ -390,6 +390,11 @@ impl GpMds {
         }
     }
 
+    /// Whether training row `i` was made by the funnel (not by a demonstrated sample). False out of range.
+    pub fn is_funnel_row(&self, i: usize) -> bool {
+        self.strokes.get(i).is_some_and(|o| o.funnel)
+    }
+
     /// Training input `i` and its target theta.
     pub fn training_point(&self, i: usize) -> (&[f64], &[f64]) {
         (self.gp.input(i), self.gp.target(i))
@@ -469,7 +474,9 @@ impl GpMds {
             self.push_trained(x, &target[..n], false)?;
             decision.accepted = true;
         }
-        decision.funnel = self.offer_funnel(x, xdot)?;
+        if decision.accepted {
+            decision.funnel = self.offer_funnel(x, xdot)?;
+        }
         Ok(decision)
     }
 
@@ -485,8 +492,8 @@ impl GpMds {
         Ok((j1, j2))
     }
 
-    /// Offers the funnel's virtual samples beside `(x, xdot)` ([`ModelSettings::funnel`]); returns how
-    /// many entered the GP (appended after the sample's own row, if any). O(M D) for the skip test, plus
+    /// Offers the funnel's virtual samples beside the accepted sample `(x, xdot)`
+    /// ([`ModelSettings::funnel`]); returns how many entered the GP (appended after the sample's row). O(M D) for the skip test, plus
     /// O(M^2) per row added.
     fn offer_funnel(&mut self, x: &[f64], xdot: &[f64]) -> Result<u8> {
         let Some(params) = self.settings.funnel else { return Ok(0) };

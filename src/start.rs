@@ -78,10 +78,11 @@ impl BaseSettings {
 }
 
 /// The app's starting model settings: the core defaults with a length scale suited to a view of a few
-/// world units.
+/// world units, and the funnel on (strokes attract the paths next to them; EVALUATION.md).
 pub fn app_model_settings() -> ModelSettings {
     let mut s = ModelSettings::default();
     s.gp.length_scale = 0.15;
+    s.funnel = Some(crate::model::FunnelParams::default());
     s
 }
 
@@ -105,6 +106,8 @@ pub struct ModelSliders {
     pub j2_deg: f64,
     /// Learn directions only (kappa = 0).
     pub direction_only: bool,
+    /// The funnel on ([`crate::model::FunnelParams`], its default shape).
+    pub funnel_on: bool,
     /// Cap the training set.
     pub budget_on: bool,
     /// Largest M.
@@ -132,8 +135,8 @@ impl PartialEq for ModelSliders {
             (self.blend_outer, o.blend_outer),
         ];
         floats.iter().all(|&(a, b)| same_bits(a, b))
-            && (self.j1_on, self.j2_on, self.direction_only, self.budget_on)
-                == (o.j1_on, o.j2_on, o.direction_only, o.budget_on)
+            && (self.j1_on, self.j2_on, self.direction_only, self.budget_on, self.funnel_on)
+                == (o.j1_on, o.j2_on, o.direction_only, o.budget_on, o.funnel_on)
             && (self.max_points, self.prune) == (o.max_points, o.prune)
     }
 }
@@ -156,6 +159,7 @@ impl ModelSliders {
             j2_on: s.selection.j2_max.is_some(),
             j2_deg: s.selection.j2_max.map_or(10.0, f64::to_degrees),
             direction_only: s.selection.direction_only,
+            funnel_on: s.funnel.is_some(),
             budget_on: s.budget.is_some(),
             max_points: s.budget.map_or(1000, |b| b.max_points),
             prune: s.budget.map_or(PruneRule::OldestNearby, |b| b.rule),
@@ -176,6 +180,7 @@ impl ModelSliders {
         s.selection.j1_max = self.j1_on.then_some(self.j1);
         s.selection.j2_max = self.j2_on.then_some(self.j2_deg.to_radians());
         s.selection.direction_only = self.direction_only;
+        s.funnel = self.funnel_on.then(|| current.funnel.unwrap_or_default());
         s.budget = self.budget_on.then_some(Budget { max_points: self.max_points, rule: self.prune });
         s.guards.speed_floor = self.speed_floor;
         s.guards.blend_inner = self.blend_inner;

@@ -94,7 +94,9 @@ fn check(h: &Harness<'_, GpmdsApp>, event: u64, seed: u64) {
     let mut rows: Vec<usize> = session.points().iter().filter_map(|p| p.gp_index).collect();
     rows.sort_unstable();
     rows.dedup();
-    assert_eq!(rows.len(), model.len(), "{}: every GP row has exactly one point", ctx());
+    let funnel = (0..model.len()).filter(|&i| model.is_funnel_row(i)).count();
+    assert!(rows.iter().all(|&r| !model.is_funnel_row(r)), "{}: no point on a funnel row", ctx());
+    assert_eq!(rows.len() + funnel, model.len(), "{}: every other GP row has exactly one point", ctx());
     assert!(rows.last().is_none_or(|&r| r < model.len()), "{}: point rows in range", ctx());
     assert!(model.gp().weights().iter().all(|w| w.is_finite()), "{}: finite weights", ctx());
 }

@@ -77,7 +77,9 @@ fn drawing_teaches_the_gp_and_bends_the_field_only_near_the_stroke() {
     let s = app.status();
     assert!(s.collected >= 10, "collected {}", s.collected);
     assert!(s.selected >= 3, "selected {}", s.selected);
-    assert_eq!(s.selected, app.model().len());
+    let funnel = (0..app.model().len()).filter(|&i| app.model().is_funnel_row(i)).count();
+    assert_eq!(s.selected + funnel, app.model().len(), "selected samples and funnel rows are the GP's rows");
+    assert!(funnel > 0, "the app's funnel adds rows beside the stroke");
     assert_eq!(s.collected, app.session().points().len());
     assert!(s.revision > rev0);
     let v_mid = app.model().velocity(&w_mid);
@@ -535,7 +537,7 @@ fn a_new_base_and_rejudging_replay_over_frames_and_land_on_the_blocking_result()
     h.step();
     let (done, total) = h.state().status().replay.expect("a replay runs");
     assert!(h.state().status().render_rebuilds > rebuilds, "the preview over the new base is drawn at once");
-    assert!(done < total && total > 400, "{done} of {total}");
+    assert!(done < total && total == session.points().len(), "{done} of {total}");
     assert_eq!(h.state().session().to_json(), before, "the old model stays until the replay lands");
     until_replayed(&mut h, 5000);
     let mut blocking = session.clone();

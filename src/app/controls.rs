@@ -187,6 +187,8 @@ pub fn learning_section(ui: &mut Ui, m: &mut ModelSliders) -> (bool, bool) {
         ui.add_enabled(m.j2_on, egui::Slider::new(&mut m.j2_deg, 0.0..=90.0).text("J2 max (deg)"));
     });
     ui.checkbox(&mut m.direction_only, "direction only (ignore speed)");
+    ui.checkbox(&mut m.funnel_on, "funnel: strokes attract nearby paths")
+        .on_hover_text("Virtual samples beside each stroke sample, turned towards the stroke");
     ui.horizontal(|ui| {
         ui.checkbox(&mut m.budget_on, "budget");
         ui.add_enabled(

@@ -7,7 +7,7 @@ use egui::{
     TextureOptions, pos2, vec2,
 };
 
-use crate::session::PointRecord;
+use crate::session::{PointRecord, Session};
 
 use super::canvas::screen_of;
 use super::layer::{Layer, PaintCx};
@@ -31,16 +31,17 @@ fn shown(rec: &PointRecord) -> bool {
     rec.gp_index.is_some() || !rec.decision.accepted
 }
 
-/// Paints the points from index `from`; `picked` gets a ring. O(points).
+/// Paints the session's points since its last clear, and the model's funnel rows (smaller, paler:
+/// virtual samples with no point of their own); `picked` gets a ring. O(points + M).
 pub fn paint(
     painter: &Painter,
-    points: &[PointRecord],
-    from: usize,
+    session: &Session,
     picked: Option<usize>,
     to_screen: &RectTransform,
     style: PointStyle,
     sprite: TextureId,
 ) {
+    let (points, model, from) = (session.points(), session.model(), session.since_clear().points);
     // One textured quad per point (4 vertices) instead of a tessellated anti-aliased circle (~16-32
     // vertices): thousands of points stay cheap to tessellate and upload every frame.
     let mut mesh = Mesh::with_texture(sprite);
@@ -51,17 +52,22 @@ pub fn paint(
     mesh.reserve_triangles(2 * n);
     let clip = painter.clip_rect().expand(4.0);
     let uv = Rect::from_min_max(pos2(0.0, 0.0), pos2(1.0, 1.0));
-    let mut dot = |rec: &PointRecord, radius: f32, colour: Color32| {
-        let p = screen_of(to_screen, at(rec));
+    let mut dot = |x: [f64; 2], radius: f32, colour: Color32| {
+        let p = screen_of(to_screen, x);
         if clip.contains(p) {
             mesh.add_rect_with_uv(Rect::from_center_size(p, vec2(2.0, 2.0) * (radius + 0.5)), uv, colour);
         }
     };
     for rec in points.iter().skip(from).filter(|r| shown(r) && r.gp_index.is_none()) {
-        dot(rec, 1.5, style.rejected);
+        dot(at(rec), 1.5, style.rejected);
+    }
+    let funnel = style.selected.gamma_multiply(0.55);
+    for i in (0..model.len()).filter(|&i| model.is_funnel_row(i)) {
+        let x = model.training_point(i).0;
+        dot([x[0], x.get(1).copied().unwrap_or(0.0)], 2.0, funnel);
     }
     for rec in points.iter().skip(from).filter(|r| r.gp_index.is_some()) {
-        dot(rec, 3.0, style.selected);
+        dot(at(rec), 3.0, style.selected);
     }
     painter.add(Shape::mesh(mesh));
     if let Some(rec) = picked.and_then(|i| points.get(i)) {
@@ -161,8 +167,7 @@ impl Layer for DiscSprite {
         if cx.display.points {
             let style = PointStyle { selected: super::palette::SELECTED, rejected: super::palette::REJECTED };
             let sprite = self.id(cx.ctx);
-            let from = cx.session.since_clear().points;
-            paint(cx.painter, cx.session.points(), from, cx.picked, cx.to_screen, style, sprite);
+            paint(cx.painter, cx.session, cx.picked, cx.to_screen, style, sprite);
         }
         false
     }

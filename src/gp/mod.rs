@@ -147,8 +147,9 @@ pub struct Prediction {
 pub struct GaussianProcess {
     /// See [`GaussianProcess::revision`].
     revision: u64,
-    /// The change that made this revision, if it was an add.
-    last_update: Option<RankOneUpdate>,
+    /// The adds since the last other change, oldest first, each going from the previous one's `to`
+    /// (at most [`MAX_PUBLISHED_UPDATES`]).
+    updates: Vec<RankOneUpdate>,
     input_dim: usize,
     output_dim: usize,
     params: GpParams,
@@ -188,6 +189,9 @@ pub struct RankOneUpdate {
     pub w: Vec<f64>,
 }
 
+/// How many of the latest adds a GP keeps published ([`GaussianProcess::updates_since`]).
+pub const MAX_PUBLISHED_UPDATES: usize = 16;
+
 /// Revisions are drawn from one counter for every GP in the process, so equal revisions mean equal
 /// states even across clones that changed apart.
 static NEXT_REVISION: AtomicU64 = AtomicU64::new(1);
@@ -206,7 +210,7 @@ impl GaussianProcess {
         let kernel = params.kernel();
         Ok(Self {
             revision: next_revision(),
-            last_update: None,
+            updates: Vec::new(),
             input_dim,
             output_dim,
             params,
@@ -233,13 +237,22 @@ impl GaussianProcess {
     /// The rank-one weight change that led to the current revision, if the last change was an add
     /// ([`RankOneUpdate::to`] is then [`GaussianProcess::revision`]). O(1).
     pub fn last_update(&self) -> Option<&RankOneUpdate> {
-        self.last_update.as_ref().filter(|u| u.to == self.revision)
+        self.updates.last().filter(|u| u.to == self.revision)
+    }
+
+    /// The adds that lead from revision `from` to the current one, oldest first, if only adds happened
+    /// since and at most [`MAX_PUBLISHED_UPDATES`] of them (a caller that draws once per frame while a
+    /// sample brings several rows, as the funnel's do, follows them all). `None` otherwise. O(k).
+    pub fn updates_since(&self, from: u64) -> Option<&[RankOneUpdate]> {
+        let start = self.updates.iter().position(|u| u.from == from)?;
+        let chain = &self.updates[start..];
+        (chain.last()?.to == self.revision).then_some(chain)
     }
 
     /// A new revision for a change other than an add.
     fn changed(&mut self) {
         self.revision = next_revision();
-        self.last_update = None;
+        self.updates.clear();
     }
 
     /// Number of training samples M.
@@ -342,7 +355,11 @@ impl GaussianProcess {
         self.push_row(x, y)?;
         let mut l = std::mem::take(&mut self.row_scratch);
         self.append_weights(&mut l);
-        let mut update = self.last_update.take().unwrap_or_default();
+        let mut update = if self.updates.len() >= MAX_PUBLISHED_UPDATES {
+            self.updates.remove(0)
+        } else {
+            RankOneUpdate::default()
+        };
         update.from = self.revision;
         self.revision = next_revision();
         update.to = self.revision;
@@ -350,7 +367,7 @@ impl GaussianProcess {
         update.u.extend_from_slice(&l);
         update.w.clear();
         update.w.extend_from_slice(self.weights.get(l.len() * self.cols()..).unwrap_or_default());
-        self.last_update = Some(update);
+        self.updates.push(update);
         self.row_scratch = l;
         Ok(())
     }

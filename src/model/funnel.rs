@@ -5,14 +5,17 @@
 //! neighbouring paths onto the demonstration: a reproduction that starts a little off the data, or drifts
 //! off it by the 10 degrees J2 tolerates, follows a parallel path and, at a bend, leaves the region the GP
 //! reshapes (EVALUATION.md, "Held-out SEDS + GP-MDS: why it fails"). The funnel offers, with every
-//! demonstrated sample `(x, xdot)`, two more (2-D; four in 3-D) at `y = x + d n`, for each unit normal
+//! demonstrated sample `(x, xdot)` the model selects, two more (2-D; four in 3-D) at `y = x + d n`, for each unit normal
 //! `n` of `xdot` (`n . xdot = 0`), `d = offset l`, with the demonstrated velocity turned by `angle`
 //! towards the demonstration:
 //!
 //! `w = cos(angle) xdot - sin(angle) |xdot| n`.
 //!
 //! Each candidate is judged like a real sample (J1, J2, branch rule) and enters the GP only when the
-//! model predicts it badly, so the funnel costs rows only where the flow does not yet point inwards.
+//! model predicts it badly, so the funnel costs rows only where the flow does not yet point inwards;
+//! and only selected samples bring candidates, so the seed's selection stays what decides where the
+//! model learns (offering them with every sample reproduces a held-out LASA demonstration better but
+//! costs twice the rows; EVALUATION.md, "The funnel").
 //! `M(x)` stays a rotation and a positive scaling, so the funnel adds no equilibria and keeps the
 //! reshaped flow equal to the base far from the data.
 //!

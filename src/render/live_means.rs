@@ -1,13 +1,14 @@
 //! The GP means on the render grid, kept in step with a growing model by the GP's published updates.
 //!
 //! One added sample changes the GP weights by a rank-one term, `W_new = [W - u w^T; w^T]`, which the GP
-//! publishes with its revisions ([`GaussianProcess::last_update`]); the grid of means then changes by
+//! publishes with its revisions ([`GaussianProcess::updates_since`]); the grid of means then changes by
 //! `w_c (k(x, x_new) - sum_i u_i k(x, x_i))` in every column `c`: one accumulated column instead of
 //! `P + 1` ([`GridMeans::add_rank_one`]). While a stroke is drawn, almost every model change is one such
-//! add, and the grid follows at about a third of the cost of recomputing it. Anything else (removals,
-//! several adds, new hyperparameters, a re-solve) recomputes the grid.
+//! add (or a few: a sample and its funnel rows, [`crate::model::FunnelParams`]), and the grid follows
+//! each at about a third of the cost of recomputing it. Anything else (removals, more adds than the GP
+//! keeps published, new hyperparameters, a re-solve) recomputes the grid.
 
-use crate::gp::{GaussianProcess, GridFactors, GridMeans};
+use crate::gp::{GaussianProcess, GridFactors, GridMeans, RankOneUpdate};
 
 /// Rank-one updates in a row before the grid is recomputed from scratch, to bound the rounding and
 /// cut-off error that updates add up (each is bounded as in [`GridMeans::add_rank_one`]). Measured on
@@ -20,7 +21,7 @@ const MAX_UPDATES: usize = 256;
 pub enum Followed {
     /// The GP is at the revision the means were computed for.
     Unchanged,
-    /// One added sample, applied as a rank-one update.
+    /// One or more added samples, applied as rank-one updates.
     RankOne,
     /// Recomputed from scratch.
     Recomputed,
@@ -60,23 +61,18 @@ impl LiveMeans {
         &self.means
     }
 
-    /// Brings the means up to `gp`'s revision: the published rank-one update when `gp` is one add past
+    /// Brings the means up to `gp`'s revision: the published rank-one updates when `gp` is only adds past
     /// the means' revision, else a recompute; `None` (and the old state kept) when the recompute is
     /// refused. O(1) to decide, then [`GridMeans::add_rank_one`] or [`GaussianProcess::grid_means`].
     pub fn follow(&mut self, gp: &GaussianProcess) -> Option<Followed> {
         if gp.revision() == self.revision {
             return Some(Followed::Unchanged);
         }
-        if let Some(update) = gp.last_update().filter(|u| u.from == self.revision)
-            && self.updates < MAX_UPDATES
+        if let Some(chain) = gp.updates_since(self.revision)
+            && self.updates + chain.len() <= MAX_UPDATES
+            && self.apply_chain(gp, chain)
         {
-            let coeffs: Vec<f64> = update.u.iter().map(|u| -u).chain([1.0]).collect();
-            if self.means.add_rank_one_cached(&mut self.factors, gp, &coeffs, &update.w).is_ok() {
-                self.revision = gp.revision();
-                self.inputs.extend_from_slice(gp.input(gp.len() - 1));
-                self.updates += 1;
-                return Some(Followed::RankOne);
-            }
+            return Some(Followed::RankOne);
         }
         let m = &self.means;
         let means = gp.grid_means(m.origin, m.step, m.nx, m.ny).ok()?;
@@ -84,6 +80,32 @@ impl LiveMeans {
         let factors = if extended { std::mem::take(&mut self.factors) } else { GridFactors::default() };
         *self = Self::of(gp, means, factors);
         Some(Followed::Recomputed)
+    }
+}
+
+impl LiveMeans {
+    /// Applies the adds `chain` (oldest first, ending at `gp`'s revision) one by one: the `j`-th add's
+    /// coefficients are `-u` over the rows before its sample, 1 for it, 0 for the later rows. False, with
+    /// the means possibly part-updated (the caller then recomputes), if one is refused. O(k nodes).
+    fn apply_chain(&mut self, gp: &GaussianProcess, chain: &[RankOneUpdate]) -> bool {
+        let first_row = gp.len() - chain.len();
+        let mut coeffs = vec![0.0; gp.len()];
+        for (j, update) in chain.iter().enumerate() {
+            let row = first_row + j;
+            if update.u.len() != row {
+                return false;
+            }
+            coeffs.iter_mut().for_each(|c| *c = 0.0);
+            coeffs[..row].iter_mut().zip(&update.u).for_each(|(c, u)| *c = -u);
+            coeffs[row] = 1.0;
+            if self.means.add_rank_one_cached(&mut self.factors, gp, &coeffs, &update.w).is_err() {
+                return false;
+            }
+            self.inputs.extend_from_slice(gp.input(row));
+            self.updates += 1;
+        }
+        self.revision = gp.revision();
+        true
     }
 }
 
@@ -102,7 +124,7 @@ mod tests {
         gp
     }
 
-    fn max_diff(a: &GridMeans, b: &GridMeans) -> f64 {
+    pub(super) fn max_diff(a: &GridMeans, b: &GridMeans) -> f64 {
         a.columns
             .iter()
             .zip(&b.columns)
@@ -123,10 +145,19 @@ mod tests {
         }
         let fresh = gp.grid_means(origin, step, 41, 41).unwrap();
         assert!(max_diff(live.means(), &fresh) < 1e-9, "{}", max_diff(live.means(), &fresh));
-        // Two adds at once, a removal, new hyperparameters: recomputed, and exact.
-        gp.add_sample(&[0.3, 0.3], &[0.1, 0.1]).unwrap();
-        gp.add_sample(&[0.35, 0.3], &[0.1, 0.1]).unwrap();
+        // Three adds at once follow one by one, exactly.
+        for x in [[0.3, 0.3], [0.35, 0.3], [0.3, 0.42]] {
+            gp.add_sample(&x, &[0.1, 0.1]).unwrap();
+        }
+        assert_eq!(live.follow(&gp), Some(Followed::RankOne));
+        let fresh = gp.grid_means(origin, step, 41, 41).unwrap();
+        assert!(max_diff(live.means(), &fresh) < 1e-9, "{}", max_diff(live.means(), &fresh));
+        // More adds than the GP keeps published, a removal, new hyperparameters: recomputed, and exact.
+        for k in 0..=crate::gp::MAX_PUBLISHED_UPDATES {
+            gp.add_sample(&[-0.6, -0.6 + 0.05 * k as f64], &[0.1, 0.1]).unwrap();
+        }
         assert_eq!(live.follow(&gp), Some(Followed::Recomputed));
+        assert_eq!(max_diff(live.means(), &gp.grid_means(origin, step, 41, 41).unwrap()), 0.0);
         gp.remove_sample(3).unwrap();
         assert_eq!(live.follow(&gp), Some(Followed::Recomputed));
         gp.set_params(GpParams { length_scale: 0.3, signal_std: 1.0, noise_std: 0.05 }).unwrap();
@@ -175,5 +206,31 @@ mod model_tests {
         assert!(rank_one > 3, "{rank_one}");
         m.end_stroke();
         assert_eq!(live.follow(m.gp()), Some(Followed::Recomputed), "the stroke's canonical re-solve");
+    }
+
+    #[test]
+    fn a_sample_and_its_funnel_rows_are_followed_in_one_step_and_match_a_fresh_grid() {
+        let base = BaseDynamics::Linear(LinearDynamics::planar(1.0, 0.3, [0.0, 0.0]).unwrap());
+        let settings =
+            ModelSettings { funnel: Some(crate::model::FunnelParams::default()), ..ModelSettings::default() };
+        let mut m = GpMds::new(base, settings).unwrap();
+        m.offer(&[-0.5, 0.6], &[0.8, 0.0]).unwrap();
+        let (origin, step) = ([-1.0, -1.0], [0.05, 0.05]);
+        let mut live = LiveMeans::compute(m.gp(), origin, step, 41, 41).unwrap();
+        m.begin_stroke();
+        let mut several = 0;
+        for k in 1..40 {
+            let before = m.len();
+            let d = m.offer(&[-0.5 + 0.02 * f64::from(k), 0.6], &[0.8, 0.0]).unwrap();
+            let followed = live.follow(m.gp());
+            if m.len() > before {
+                assert_eq!(followed, Some(Followed::RankOne), "sample {k}: {d:?}");
+                several += usize::from(m.len() > before + 1);
+            }
+        }
+        assert!(several > 0, "some samples brought funnel rows with them");
+        let fresh = m.gp().grid_means(origin, step, 41, 41).unwrap();
+        let diff = tests::max_diff(live.means(), &fresh);
+        assert!(diff < 1e-9, "{diff}");
     }
 }
