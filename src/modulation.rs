@@ -10,8 +10,13 @@
 //!
 //! [`Modulation`] dispatches on the dimension with flat `&[f64]` theta layouts (kappa always last), so
 //! the model can be dimension-generic. Nothing here allocates.
+//!
+//! The fixed-size maths is glam's (`DVec2`, `DVec3`, `DMat3`, `DQuat`); the public functions keep plain
+//! arrays, converted by value at the boundary.
 
 use std::f64::consts::{PI, TAU};
+
+use glam::{DMat3, DQuat, DVec2, DVec3};
 
 use crate::error::{Error, Result, ensure_len};
 
@@ -142,42 +147,31 @@ fn speed_ratio(base_norm: f64, demo_norm: f64) -> Result<f64> {
 /// assert!(v[0].abs() < 1e-15 && (v[1] - 2.0).abs() < 1e-15);
 /// ```
 pub fn theta_2d(f: [f64; 2], xdot: [f64; 2], min_speed: f64) -> Result<Theta2> {
-    let base_norm = f[0].hypot(f[1]);
-    let demo_norm = xdot[0].hypot(xdot[1]);
+    let (f, xdot) = (DVec2::from_array(f), DVec2::from_array(xdot));
+    // `hypot`, not `length`: no overflow or underflow of the squares for extreme inputs.
+    let base_norm = f.x.hypot(f.y);
+    let demo_norm = xdot.x.hypot(xdot.y);
     comparable(base_norm, demo_norm, min_speed)?;
     let kappa = speed_ratio(base_norm, demo_norm)?;
-    let u = [f[0] / base_norm, f[1] / base_norm];
-    let v = [xdot[0] / demo_norm, xdot[1] / demo_norm];
-    let cross = u[0] * v[1] - u[1] * v[0];
-    let dot = u[0] * v[0] + u[1] * v[1];
-    Ok(Theta2 { phi: wrap_angle(cross.atan2(dot)), kappa })
+    let (u, v) = (f / base_norm, xdot / demo_norm);
+    Ok(Theta2 { phi: wrap_angle(u.perp_dot(v).atan2(u.dot(v))), kappa })
 }
 
-/// `M f = (1 + kappa) R(phi) f` with `R(phi) = [[cos, -sin], [sin, cos]]`. Cost O(1).
+/// `M f = (1 + kappa) R(phi) f` with `R(phi) = [[cos, -sin], [sin, cos]]` (`DMat2::from_angle(phi)`),
+/// applied as the complex product `DVec2::from_angle(phi).rotate(f)`. Cost O(1).
 pub fn apply_2d(theta: Theta2, f: [f64; 2]) -> [f64; 2] {
-    let (s, c) = theta.phi.sin_cos();
-    let g = 1.0 + theta.kappa;
-    [g * (c * f[0] - s * f[1]), g * (s * f[0] + c * f[1])]
+    let rotated = DVec2::from_angle(theta.phi).rotate(DVec2::from_array(f));
+    (rotated * (1.0 + theta.kappa)).to_array()
 }
 
 fn norm_n(v: &[f64]) -> f64 {
     v.iter().map(|c| c * c).sum::<f64>().sqrt()
 }
 
-fn dot3(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-fn cross3(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-}
-
-fn norm3(a: [f64; 3]) -> f64 {
-    a[0].hypot(a[1]).hypot(a[2])
-}
-
-fn scale3(a: [f64; 3], s: f64) -> [f64; 3] {
-    [a[0] * s, a[1] * s, a[2] * s]
+/// `|a|` by nested `hypot`: unlike `DVec3::length` (`sqrt(a . a)`) it neither overflows above 1e154 nor
+/// underflows below 1e-154, so raw user input and any `|r|` keep a finite, exact-to-an-ulp norm.
+fn hypot3(a: DVec3) -> f64 {
+    a.x.hypot(a.y).hypot(a.z)
 }
 
 /// `sin(x) / x`, with the series `1 - x^2/6 + x^4/120` below `|x| = 1e-3` (truncation < 1e-22).
@@ -194,46 +188,43 @@ fn sinc(x: f64) -> f64 {
 /// `B = (1 - cos t) / t^2 = (sinc(t/2))^2 / 2` (the half-angle form has no cancellation; the sinc uses its
 /// Taylor series near `t = 0`, so `r = 0` gives exactly `I`). Any `|r|` is accepted. Cost O(1).
 ///
+/// Kept instead of `DMat3::from_quat(DQuat::from_scaled_axis(r))` (same rotation, entries within 4e-15,
+/// see the tests): that form rounds `1 - 2 (y^2 + z^2)` on the diagonal, ~1e-16 off the `t^2` series
+/// near the identity, where this one agrees with it to 1e-18.
+fn rodrigues(r: DVec3) -> DMat3 {
+    let t = hypot3(r);
+    let a = sinc(t);
+    let h = sinc(0.5 * t);
+    let b = 0.5 * h * h;
+    let DVec3 { x, y, z } = r;
+    let t2 = t * t;
+    // [r]x^2 = r r^T - t^2 I; columns of R.
+    DMat3::from_cols(
+        DVec3::new(1.0 + b * (x * x - t2), a * z + b * x * y, -a * y + b * x * z),
+        DVec3::new(-a * z + b * x * y, 1.0 + b * (y * y - t2), a * x + b * y * z),
+        DVec3::new(a * y + b * x * z, -a * x + b * y * z, 1.0 + b * (z * z - t2)),
+    )
+}
+
+/// The rotation matrix `R(r)` of an axis-angle vector, as rows (`R[i][j]`, row `i`, column `j`), by
+/// Rodrigues' formula `R = I + A [r]x + B [r]x^2`, `t = |r|`, `A = sin t / t`,
+/// `B = (1 - cos t) / t^2 = (sinc(t/2))^2 / 2` (no cancellation near `t = 0`; `r = 0` gives exactly `I`).
+/// Any `|r|` is accepted. Cost O(1).
+///
 /// ```
 /// use gpmds::modulation::rotation_matrix;
 /// let r = rotation_matrix([0.0, 0.0, std::f64::consts::FRAC_PI_2]);
 /// assert!((r[1][0] - 1.0).abs() < 1e-15 && r[0][0].abs() < 1e-15);
 /// ```
 pub fn rotation_matrix(r: [f64; 3]) -> [[f64; 3]; 3] {
-    let t = norm3(r);
-    let a = sinc(t);
-    let h = sinc(0.5 * t);
-    let b = 0.5 * h * h;
-    let [x, y, z] = r;
-    let t2 = t * t;
-    // [r]x^2 = r r^T - t^2 I
-    [
-        [1.0 + b * (x * x - t2), -a * z + b * x * y, a * y + b * x * z],
-        [a * z + b * x * y, 1.0 + b * (y * y - t2), -a * x + b * y * z],
-        [-a * y + b * x * z, a * x + b * y * z, 1.0 + b * (z * z - t2)],
-    ]
+    // The columns of R^T are the rows of R.
+    rodrigues(DVec3::from_array(r)).transpose().to_cols_array_2d()
 }
 
 /// `M f = (1 + kappa) R(r) f` (Rodrigues, see [`rotation_matrix`]). Cost O(1).
 pub fn apply_3d(theta: Theta3, f: [f64; 3]) -> [f64; 3] {
-    let m = rotation_matrix(theta.r);
-    let g = 1.0 + theta.kappa;
-    [g * dot3(m[0], f), g * dot3(m[1], f), g * dot3(m[2], f)]
-}
-
-/// A unit vector perpendicular to `u`: `u x e_i` normalised, `e_i` the coordinate axis along which
-/// `|u_i|` is smallest (first on ties). Deterministic; `u` must be nonzero.
-fn perpendicular(u: [f64; 3]) -> [f64; 3] {
-    let m = [u[0].abs(), u[1].abs(), u[2].abs()];
-    let e = if m[0] <= m[1] && m[0] <= m[2] {
-        [1.0, 0.0, 0.0]
-    } else if m[1] <= m[2] {
-        [0.0, 1.0, 0.0]
-    } else {
-        [0.0, 0.0, 1.0]
-    };
-    let p = cross3(u, e);
-    scale3(p, 1.0 / norm3(p))
+    let rotated = rodrigues(DVec3::from_array(theta.r)) * DVec3::from_array(f);
+    (rotated * (1.0 + theta.kappa)).to_array()
 }
 
 /// The 3-D target: the minimal rotation taking `f/|f|` to `xdot/|xdot|` as an axis-angle vector
@@ -243,9 +234,16 @@ fn perpendicular(u: [f64; 3]) -> [f64; 3] {
 /// Robustness: the computed `u x v` is re-orthogonalised against `u` before normalising, so the
 /// rotated direction stays accurate (~1e-16) even when `u`, `v` are nearly antiparallel and the axis
 /// itself is ill-conditioned. Exactly (anti)parallel vectors are handled explicitly: parallel gives
-/// `r = 0`; antiparallel gives angle `pi` about a deterministic axis perpendicular to `f` (see
-/// `perpendicular`). Errors with [`Error::CannotCompare`] when a norm is below `min_speed`, zero or
-/// not finite. Cost O(1).
+/// `r = 0`; antiparallel gives angle `pi` about the unit axis `DVec3::any_orthogonal_vector(u)`
+/// normalised (`u x e_y` when `|u_x| > |u_y|`, else `u x e_x`; so `f` along `x` turns about `z`).
+/// Errors with [`Error::CannotCompare`] when a norm is below `min_speed`, zero or not finite. Cost O(1).
+///
+/// Same rotation as `DQuat::from_rotation_arc(u, v)` (glam 0.34; entries within 1e-13 away from the
+/// antiparallel case), which is not used: it builds the quaternion `(u x v, 1 + u . v)`, whose `w` loses
+/// all digits below 4e-16 near antiparallel, and snaps to the identity or a half turn within ~3e-8 rad
+/// of 0 or pi. Measured over random, nearly parallel and nearly antiparallel unit pairs (test
+/// `agrees_with_glam_rotation_arc`): `|R u - v|` up to 1.9e-6 for glam (angle within 1e-9 of pi),
+/// 3.5e-8 next to parallel, and at most 1.6e-15 for this construction.
 ///
 /// ```
 /// use gpmds::modulation::{apply_3d, theta_3d};
@@ -254,33 +252,27 @@ fn perpendicular(u: [f64; 3]) -> [f64; 3] {
 /// assert!((v[0] + 1.0).abs() < 1e-15 && th.r[0] == 0.0);
 /// ```
 pub fn theta_3d(f: [f64; 3], xdot: [f64; 3], min_speed: f64) -> Result<Theta3> {
-    let base_norm = norm3(f);
-    let demo_norm = norm3(xdot);
+    let (f, xdot) = (DVec3::from_array(f), DVec3::from_array(xdot));
+    let base_norm = hypot3(f);
+    let demo_norm = hypot3(xdot);
     comparable(base_norm, demo_norm, min_speed)?;
     let kappa = speed_ratio(base_norm, demo_norm)?;
-    let u = scale3(f, 1.0 / base_norm);
-    let v = scale3(xdot, 1.0 / demo_norm);
-    let c = cross3(u, v);
-    let d = dot3(u, v);
-    let angle = norm3(c).atan2(d);
+    let u = f * (1.0 / base_norm);
+    let v = xdot * (1.0 / demo_norm);
+    let c = u.cross(v);
+    let d = u.dot(v);
+    let angle = c.length().atan2(d);
     // Exact u x v is orthogonal to u; remove the rounding component along u.
-    let cu = dot3(c, u);
-    let cp = [c[0] - cu * u[0], c[1] - cu * u[1], c[2] - cu * u[2]];
-    let sp = norm3(cp);
+    let cp = c.reject_from_normalized(u);
+    let sp = cp.length();
     let r = if sp > 0.0 && sp.is_finite() {
-        [cp[0] / sp * angle, cp[1] / sp * angle, cp[2] / sp * angle]
+        cp / sp * angle
     } else if d > 0.0 {
-        [0.0; 3]
+        DVec3::ZERO
     } else {
-        scale3(perpendicular(u), PI)
+        u.any_orthogonal_vector().normalize() * PI
     };
-    Ok(Theta3 { r, kappa })
-}
-
-/// Unit quaternion `(w, v)` of the rotation `r`: `w = cos(t/2)`, `v = r sinc(t/2) / 2`. Cost O(1).
-fn quaternion(r: [f64; 3]) -> (f64, [f64; 3]) {
-    let half = 0.5 * norm3(r);
-    (half.cos(), scale3(r, 0.5 * sinc(half)))
+    Ok(Theta3 { r: r.to_array(), kappa })
 }
 
 /// Angle in `[0, pi]` of `R(r_pred)^T R(r_target)`: the geodesic distance between the two rotations
@@ -294,13 +286,13 @@ fn quaternion(r: [f64; 3]) -> (f64, [f64; 3]) {
 /// assert!((a - 1.5).abs() < 1e-14);
 /// ```
 pub fn relative_rotation_angle(r_target: [f64; 3], r_pred: [f64; 3]) -> f64 {
-    let (wp, vp) = quaternion(r_pred);
-    let (wt, vt) = quaternion(r_target);
-    // conj(p) * t = (wp wt + vp.vt, wp vt - wt vp - vp x vt)
-    let w = wp * wt + dot3(vp, vt);
-    let x = cross3(vp, vt);
-    let v = [wp * vt[0] - wt * vp[0] - x[0], wp * vt[1] - wt * vp[1] - x[1], wp * vt[2] - wt * vp[2] - x[2]];
-    2.0 * norm3(v).atan2(w.abs())
+    let p = DQuat::from_scaled_axis(DVec3::from_array(r_pred));
+    let t = DQuat::from_scaled_axis(DVec3::from_array(r_target));
+    // conj(p) t = (p . t, p_w t_v - t_w p_v - p_v x t_v), written out rather than `p.conjugate() * t`:
+    // glam's Hamilton product sums the terms in another order and leaves ~1e-17 for p = t, this gives 0.
+    let (pv, tv) = (p.xyz(), t.xyz());
+    let v = tv * p.w - pv * t.w - pv.cross(tv);
+    2.0 * v.length().atan2(p.dot(t).abs())
 }
 
 /// The modulation family for a state dimension, with flat theta layouts (kappa always last):
@@ -418,14 +410,14 @@ impl Modulation {
         match self {
             Self::Planar => theta[0] = reference[0] + wrap_angle(theta[0] - reference[0]),
             Self::Spatial => {
-                let r = [theta[0], theta[1], theta[2]];
-                let a = norm3(r);
+                let r = DVec3::from_slice(theta);
+                let a = hypot3(r);
                 if a > 0.0 && a.is_finite() {
-                    let u = scale3(r, 1.0 / a);
-                    let along = dot3(u, [reference[0], reference[1], reference[2]]);
+                    let u = r * (1.0 / a);
+                    let along = u.dot(DVec3::from_slice(reference));
                     let k = ((along - a) / TAU).round();
                     if k != 0.0 && k.is_finite() {
-                        theta[..3].copy_from_slice(&scale3(u, a + k * TAU));
+                        (u * (a + k * TAU)).write_to_slice(&mut theta[..3]);
                     }
                 }
             }
@@ -477,8 +469,13 @@ mod tests {
     use proptest::prelude::*;
     use std::f64::consts::FRAC_PI_2;
 
+    fn v3(a: [f64; 3]) -> DVec3 {
+        DVec3::from_array(a)
+    }
+
+    /// `m v` for `m` given as rows (the layout of [`rotation_matrix`]).
     fn mat_vec(m: [[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
-        [dot3(m[0], v), dot3(m[1], v), dot3(m[2], v)]
+        (DMat3::from_cols_array_2d(&m).transpose() * v3(v)).to_array()
     }
 
     fn close3(a: [f64; 3], b: [f64; 3], tol: f64) -> bool {
@@ -540,13 +537,13 @@ mod tests {
         assert_eq!(t.r, [0.0; 3]);
 
         for f in [[1.0, 2.0, 3.0], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0], [0.3, -5.0, 0.2]] {
-            let xdot = scale3(f, -2.0);
+            let xdot = (v3(f) * -2.0).to_array();
             let t = theta_3d(f, xdot, 1e-9).unwrap();
-            let nf = norm3(f);
-            assert_relative_eq!(norm3(t.r), PI, epsilon = 1e-12);
-            assert!(dot3(t.r, f).abs() <= 1e-12 * nf, "axis not perpendicular: {:?}", t.r);
-            let rf = mat_vec(rotation_matrix(t.r), scale3(f, 1.0 / nf));
-            assert!(close3(rf, scale3(xdot, 1.0 / norm3(xdot)), 1e-12), "{rf:?}");
+            let nf = v3(f).length();
+            assert_relative_eq!(v3(t.r).length(), PI, epsilon = 1e-12);
+            assert!(v3(t.r).dot(v3(f)).abs() <= 1e-12 * nf, "axis not perpendicular: {:?}", t.r);
+            let rf = mat_vec(rotation_matrix(t.r), (v3(f) / nf).to_array());
+            assert!(close3(rf, v3(xdot).normalize().to_array(), 1e-12), "{rf:?}");
             assert_relative_eq!(t.kappa, 1.0, epsilon = 1e-14);
         }
         // An exact antiparallel pair: a half turn about an axis perpendicular to f that maps f onto
@@ -555,10 +552,14 @@ mod tests {
         assert_eq!(t.r, [0.0, 0.0, PI]);
         let s = std::f64::consts::FRAC_1_SQRT_2;
         for f in [[0.0, 1.0, 0.0], [s, s, 0.0], [0.0, 0.0, 2.0], [0.3, -0.4, 1.2]] {
-            let xdot = scale3(f, -1.5);
+            let xdot = (v3(f) * -1.5).to_array();
             let t = theta_3d(f, xdot, 1e-9).unwrap();
-            assert_relative_eq!(norm3(t.r), PI, epsilon = 1e-12);
-            assert!(dot3(t.r, f).abs() < 1e-12 * norm3(f), "axis {:?} not perpendicular to {f:?}", t.r);
+            assert_relative_eq!(v3(t.r).length(), PI, epsilon = 1e-12);
+            assert!(
+                v3(t.r).dot(v3(f)).abs() < 1e-12 * v3(f).length(),
+                "axis {:?} not perpendicular to {f:?}",
+                t.r
+            );
             assert!(close3(apply_3d(t, f), xdot, 1e-12), "{f:?} -> {:?}", apply_3d(t, f));
         }
     }
@@ -649,6 +650,67 @@ mod tests {
         );
     }
 
+    /// Unit pairs `(u, v)`: independent, nearly parallel or nearly antiparallel (`v = +-u + eps w`
+    /// normalised, `eps` log-uniform in `[1e-15, 1e-1]`).
+    fn arc_pair() -> impl Strategy<Value = (DVec3, DVec3)> {
+        (vec3(), vec3(), 0usize..3, -15.0f64..-1.0).prop_map(|(a, w, kind, e)| {
+            let (u, w, eps) = (v3(a).normalize(), v3(w), 10f64.powf(e));
+            let v = match kind {
+                0 => w.normalize(),
+                1 => (u + eps * w).normalize(),
+                _ => (-u + eps * w).normalize(),
+            };
+            (u, v)
+        })
+    }
+
+    fn max_entry_diff(a: DMat3, b: DMat3) -> f64 {
+        (a - b).to_cols_array().iter().fold(0.0, |m, x| m.max(x.abs()))
+    }
+
+    #[test]
+    fn exactly_antiparallel_matches_glam_half_turn() {
+        for f in [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0], [0.3, -0.4, 1.2], [-2.0, 1e-9, 5.0]] {
+            let u = v3(f).normalize();
+            let t = theta_3d(u.to_array(), (-u).to_array(), 1e-9).unwrap();
+            let q = DQuat::from_rotation_arc(u, -u);
+            // Both are half turns about an axis perpendicular to u; the axes are different choices.
+            assert!((v3(apply_3d(t, u.to_array())) + u).length() <= 1e-15, "{f:?}");
+            assert!((q * u + u).length() <= 1e-15, "{f:?}");
+            assert_relative_eq!(q.to_axis_angle().1, PI, epsilon = 1e-15);
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(4096))]
+
+        /// `theta_3d` and `DQuat::from_rotation_arc` give the same minimal rotation; near antiparallel
+        /// (gap `|u + v|` small) and next to parallel glam's is the less accurate one (see [`theta_3d`]).
+        #[test]
+        fn agrees_with_glam_rotation_arc((u, v) in arc_pair()) {
+            let t = theta_3d(u.to_array(), v.to_array(), 1e-9).unwrap();
+            let ours = DMat3::from_cols_array_2d(&rotation_matrix(t.r)).transpose();
+            let q = DQuat::from_rotation_arc(u, v);
+            let ours_err = (ours * u - v).length();
+            let glam_err = (q * u - v).length();
+            prop_assert!(ours_err <= 4e-15, "ours {ours_err:e}");
+            let gap = (u + v).length();
+            // glam: w = 1 + u.v to 4e-16 absolute gives an error ~1e-15 / gap; the snaps add up to ~3.5e-8.
+            prop_assert!(glam_err <= 1e-14 + 5e-8 + 1e-14 / gap, "glam {glam_err:e} gap {gap:e}");
+            if gap > 0.1 && (u - v).length() > 1e-7 {
+                let d = max_entry_diff(ours, DMat3::from_quat(q));
+                prop_assert!(d <= 1e-13, "matrices differ by {d:e}");
+            }
+        }
+
+        #[test]
+        fn rodrigues_matches_glam_quaternion_matrix(r in axis_angle()) {
+            let q = DMat3::from_quat(DQuat::from_scaled_axis(v3(r)));
+            let d = max_entry_diff(rodrigues(v3(r)), q);
+            prop_assert!(d <= 4e-15, "{d:e}");
+        }
+    }
+
     fn vec2() -> impl Strategy<Value = [f64; 2]> {
         (0.1f64..10.0, -4.0f64..4.0).prop_map(|(n, a)| [n * a.cos(), n * a.sin()])
     }
@@ -661,7 +723,7 @@ mod tests {
     }
 
     fn axis_angle() -> impl Strategy<Value = [f64; 3]> {
-        (vec3(), 0.0f64..1.2).prop_map(|(v, s)| scale3(v, s))
+        (vec3(), 0.0f64..1.2).prop_map(|(v, s)| (v3(v) * s).to_array())
     }
 
     proptest! {
@@ -677,9 +739,9 @@ mod tests {
         #[test]
         fn spatial_round_trip(f in vec3(), xdot in vec3()) {
             let t = theta_3d(f, xdot, 1e-9).unwrap();
-            prop_assert!(norm3(t.r) <= PI + 1e-15);
+            prop_assert!(v3(t.r).length() <= PI + 1e-15);
             let out = apply_3d(t, f);
-            let n = norm3(xdot);
+            let n = v3(xdot).length();
             prop_assert!(close3(out, xdot, 1e-12 * n), "{:?} vs {:?}", out, xdot);
         }
 
@@ -693,7 +755,7 @@ mod tests {
                     prop_assert!((g - id).abs() < 1e-14);
                 }
             }
-            let det = dot3(m[0], cross3(m[1], m[2]));
+            let det = v3(m[0]).dot(v3(m[1]).cross(v3(m[2])));
             prop_assert!((det - 1.0).abs() < 1e-14);
             // The axis is fixed.
             prop_assert!(close3(mat_vec(m, r), r, 1e-14));

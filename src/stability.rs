@@ -4,6 +4,8 @@
 //! A reshaped field `M(x) f(x)` keeps the attractor only if `M` never rotates the flow by 90° or more and
 //! `1 + kappa > 0`; this module checks the consequence numerically instead of trusting it.
 
+use glam::{DMat2, DVec2};
+
 use crate::dynamics::Dynamics;
 use crate::error::{Error, Result};
 use crate::geometry::{Rect, ensure_planar};
@@ -352,7 +354,8 @@ fn winding(grid: &Grid<[f64; 2]>, i: usize, j: usize) -> i32 {
 }
 
 /// Newton's method for `f(x) = 0` from `seed`; `None` unless it converges to `|f| <= tol` inside
-/// `rect` within `3 diag` of the seed.
+/// `rect` within `3 diag` of the seed. Each step `dx = J^{-1} f` (`DMat2::inverse`, after checking
+/// `det J` is finite and nonzero) is capped at length `diag`.
 fn newton(
     f: &impl Fn([f64; 2]) -> [f64; 2],
     seed: [f64; 2],
@@ -360,15 +363,16 @@ fn newton(
     diag: f64,
     tol: f64,
 ) -> Option<Equilibrium> {
+    let seed = DVec2::from(seed);
     let mut x = seed;
     let fd = 1e-6 * diag;
     for _ in 0..40 {
-        let v = f(x);
-        let res = v[0].hypot(v[1]);
+        let v = DVec2::from(f(x.to_array()));
+        let res = v.x.hypot(v.y);
         let j = jacobian(f, x, fd);
-        let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
+        let det = j.determinant();
         if res <= tol {
-            if !rect.contains(x) {
+            if !rect.contains(x.to_array()) {
                 return None;
             }
             let index = if det > 0.0 {
@@ -378,35 +382,28 @@ fn newton(
             } else {
                 0
             };
-            return Some(Equilibrium { position: x, index, residual: res });
+            return Some(Equilibrium { position: x.to_array(), index, residual: res });
         }
         if !(det.is_finite() && det != 0.0 && res.is_finite()) {
             return None;
         }
-        let mut dx = [(j[1][1] * v[0] - j[0][1] * v[1]) / det, (j[0][0] * v[1] - j[1][0] * v[0]) / det];
-        let len = dx[0].hypot(dx[1]);
+        let mut dx = j.inverse() * v;
+        let len = dx.length();
         if len > diag {
-            dx = [dx[0] * diag / len, dx[1] * diag / len];
+            dx *= diag / len;
         }
-        x = [x[0] - dx[0], x[1] - dx[1]];
-        if distance(&x, &seed) > 3.0 * diag {
+        x -= dx;
+        if x.distance(seed) > 3.0 * diag {
             return None;
         }
     }
     None
 }
 
-/// Central-difference Jacobian `J[r][c] = d f_r / d x_c`.
-fn jacobian(f: &impl Fn([f64; 2]) -> [f64; 2], x: [f64; 2], h: f64) -> [[f64; 2]; 2] {
-    let mut j = [[0.0; 2]; 2];
-    for c in 0..2 {
-        let (mut xp, mut xm) = (x, x);
-        xp[c] += h;
-        xm[c] -= h;
-        let (fp, fm) = (f(xp), f(xm));
-        for r in 0..2 {
-            j[r][c] = (fp[r] - fm[r]) / (2.0 * h);
-        }
-    }
-    j
+/// Central-difference Jacobian, column `c` = `(f(x + h e_c) - f(x - h e_c)) / (2 h)` (`J[r][c] = d f_r / d x_c`).
+fn jacobian(f: &impl Fn([f64; 2]) -> [f64; 2], x: DVec2, h: f64) -> DMat2 {
+    let column = |e: DVec2| {
+        (DVec2::from(f((x + h * e).to_array())) - DVec2::from(f((x - h * e).to_array()))) / (2.0 * h)
+    };
+    DMat2::from_cols(column(DVec2::X), column(DVec2::Y))
 }

@@ -7,6 +7,8 @@
 
 use std::collections::VecDeque;
 
+use glam::DVec2;
+
 use crate::dynamics::Dynamics;
 use crate::error::{Error, Result, ensure_finite};
 use crate::geometry::{Rect, ensure_planar};
@@ -25,7 +27,7 @@ pub fn sample_grid<D: Dynamics + ?Sized>(
     ny: usize,
 ) -> Result<Grid<[f64; 2]>> {
     check_planar(field)?;
-    Grid::from_fn(*rect, nx, ny, |p| velocity(field, p))
+    Grid::from_fn(*rect, nx, ny, |p| velocity(field, p.into()).to_array())
 }
 
 /// A polyline along the flow, ordered in the direction of motion, with `|f|` at each point.
@@ -395,8 +397,8 @@ impl<'a, D: Dynamics + ?Sized> Spacing<'a, D> {
         let d2 = d * d;
         for j in cj.saturating_sub(1)..=(cj + 1).min(self.ncy - 1) {
             for i in ci.saturating_sub(1)..=(ci + 1).min(self.ncx - 1) {
-                if let Some(e) = self.bins.iter(j * self.ncx + i).find(|e| dist2(e.p, p) < d2 && conflicts(e))
-                {
+                let near = |e: &&Entry| DVec2::from(e.p).distance_squared(p.into()) < d2 && conflicts(e);
+                if let Some(e) = self.bins.iter(j * self.ncx + i).find(near) {
                     return Some(*e);
                 }
             }
@@ -457,14 +459,14 @@ impl<'a, D: Dynamics + ?Sized> Spacing<'a, D> {
                 if limited && !self.seed_cells.get(self.cell_index(p)).copied().unwrap_or(false) {
                     continue;
                 }
-                let t = [b[0] - a[0], b[1] - a[1]];
-                let len = norm(t);
+                let t = DVec2::from(b) - DVec2::from(a);
+                let len = t.length();
                 if len <= 0.0 || !len.is_finite() {
                     continue;
                 }
-                let nrm = [-t[1] / len, t[0] / len];
+                let nrm = t.perp() / len;
                 for side in [1.0, -1.0] {
-                    self.try_seed([p[0] + side * self.d_sep * nrm[0], p[1] + side * self.d_sep * nrm[1]]);
+                    self.try_seed((DVec2::from(p) + side * self.d_sep * nrm).to_array());
                 }
             }
         }
@@ -486,9 +488,8 @@ impl<D: Dynamics + ?Sized> Tracer<'_, D> {
         if !self.rect.contains(seed) {
             return None;
         }
-        let v = velocity(self.field, seed);
-        let speed = norm(v);
-        if !(speed > self.params.min_speed && speed.is_finite()) || self.near_attractor(seed) {
+        let speed = velocity(self.field, seed.into()).length();
+        if !(speed > self.params.min_speed && speed.is_finite()) || self.near_attractor(seed.into()) {
             return None;
         }
         if !accept(seed, 0.0) {
@@ -509,20 +510,19 @@ impl<D: Dynamics + ?Sized> Tracer<'_, D> {
         Some(backward)
     }
 
-    fn near_attractor(&self, p: [f64; 2]) -> bool {
+    fn near_attractor(&self, p: DVec2) -> bool {
         let a = self.field.attractor();
         match a {
-            [ax, ay, ..] => dist2(p, [*ax, *ay]) <= self.params.attractor_radius.powi(2),
+            [ax, ay, ..] => p.distance_squared(DVec2::new(*ax, *ay)) <= self.params.attractor_radius.powi(2),
             _ => false,
         }
     }
 
     /// `sign * f / |f|`, `None` if stagnant or not finite.
-    fn direction(&self, p: [f64; 2], sign: f64) -> Option<([f64; 2], f64)> {
+    fn direction(&self, p: DVec2, sign: f64) -> Option<(DVec2, f64)> {
         let v = velocity(self.field, p);
-        let speed = norm(v);
-        (speed > self.params.min_speed && speed.is_finite())
-            .then(|| ([sign * v[0] / speed, sign * v[1] / speed], speed))
+        let speed = v.length();
+        (speed > self.params.min_speed && speed.is_finite()).then(|| (sign * v / speed, speed))
     }
 
     /// Extends `line` (which holds the seed) in direction `sign`.
@@ -532,6 +532,7 @@ impl<D: Dynamics + ?Sized> Tracer<'_, D> {
         let Some(&seed) = line.points.last() else {
             return;
         };
+        let seed = DVec2::from(seed);
         let Some((mut k1, _)) = self.direction(seed, sign) else {
             return;
         };
@@ -541,29 +542,26 @@ impl<D: Dynamics + ?Sized> Tracer<'_, D> {
             let Some(step) = self.rk4(p, k1, sign) else {
                 return;
             };
-            let mut q = [p[0] + h * step[0], p[1] + h * step[1]];
+            let mut q = p + h * step;
             let mut clipped = false;
-            if !self.rect.contains(q) {
+            if !self.rect.contains(q.to_array()) {
                 let Some(t) = exit_fraction(self.rect, p, q) else {
                     return;
                 };
-                q = [p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])];
+                q = p + t * (q - p);
                 clipped = true;
             }
-            let ds = dist(p, q);
+            let ds = p.distance(q);
             let next = self.direction(q, sign);
             let speed = match next {
                 Some((_, sp)) => sp,
-                None => {
-                    let v = velocity(self.field, q);
-                    norm(v)
-                }
+                None => velocity(self.field, q).length(),
             };
-            if ds <= 0.0 || ds.is_nan() || !speed.is_finite() || !accept(q, s + sign * ds) {
+            if ds <= 0.0 || ds.is_nan() || !speed.is_finite() || !accept(q.to_array(), s + sign * ds) {
                 return;
             }
             s += sign * ds;
-            line.points.push(q);
+            line.points.push(q.to_array());
             line.speeds.push(speed);
             p = q;
             let Some((k, _)) = next else {
@@ -578,16 +576,16 @@ impl<D: Dynamics + ?Sized> Tracer<'_, D> {
 
     /// RK4 increment direction on the unit field from `p` with first stage `k1`; `None` if a stage is
     /// stagnant or turns by more than 30° from `k1`.
-    fn rk4(&self, p: [f64; 2], k1: [f64; 2], sign: f64) -> Option<[f64; 2]> {
+    fn rk4(&self, p: DVec2, k1: DVec2, sign: f64) -> Option<DVec2> {
         let h = self.params.step;
-        let at = |k: [f64; 2], c: f64| [p[0] + c * h * k[0], p[1] + c * h * k[1]];
+        let at = |k: DVec2, c: f64| p + c * h * k;
         let (k2, _) = self.direction(at(k1, 0.5), sign)?;
         let (k3, _) = self.direction(at(k2, 0.5), sign)?;
         let (k4, _) = self.direction(at(k3, 1.0), sign)?;
-        if [k2, k3, k4].iter().any(|k| k[0] * k1[0] + k[1] * k1[1] < COS_MAX_TURN) {
+        if [k2, k3, k4].iter().any(|k| k.dot(k1) < COS_MAX_TURN) {
             return None;
         }
-        Some(std::array::from_fn(|i| (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]) / 6.0))
+        Some((k1 + 2.0 * (k2 + k3) + k4) / 6.0)
     }
 }
 
@@ -596,7 +594,7 @@ impl<D: Dynamics + ?Sized> Tracer<'_, D> {
 const COS_MAX_TURN: f64 = 0.866_025_403_784_438_6;
 
 /// The largest `t in [0, 1]` with `p + t (q - p)` in `rect`, for `p` inside; `None` if degenerate.
-fn exit_fraction(rect: &Rect, p: [f64; 2], q: [f64; 2]) -> Option<f64> {
+fn exit_fraction(rect: &Rect, p: DVec2, q: DVec2) -> Option<f64> {
     let (min, max) = (rect.min(), rect.max());
     let mut t = 1.0f64;
     for k in 0..2 {
@@ -610,28 +608,22 @@ fn exit_fraction(rect: &Rect, p: [f64; 2], q: [f64; 2]) -> Option<f64> {
     (t > 0.0 && t.is_finite()).then_some(t.clamp(0.0, 1.0))
 }
 
-fn velocity<D: Dynamics + ?Sized>(field: &D, p: [f64; 2]) -> [f64; 2] {
+/// `f(p)` for a 2-D field: `p` and the result pass through stack arrays (`DVec2` is not a slice).
+fn velocity<D: Dynamics + ?Sized>(field: &D, p: DVec2) -> DVec2 {
     let mut v = [0.0; 2];
-    field.velocity_into(&p, &mut v);
-    v
+    field.velocity_into(&p.to_array(), &mut v);
+    DVec2::from(v)
 }
 
 fn check_planar<D: Dynamics + ?Sized>(field: &D) -> Result<()> {
     ensure_planar("field dimension (2-D only)", field)
 }
 
-/// `|v|` without `hypot`'s overflow guard (several times cheaper; a velocity beyond 1e154 gives
-/// infinity, which the tracer treats as "not finite" and stops).
-fn norm(v: [f64; 2]) -> f64 {
-    (v[0] * v[0] + v[1] * v[1]).sqrt()
-}
-
-fn dist2(a: [f64; 2], b: [f64; 2]) -> f64 {
-    (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)
-}
-
+/// `|a - b|` for points stored as arrays (`DVec2::distance`: `sqrt` of the squares, no `hypot` overflow
+/// guard, several times cheaper; a distance or speed beyond 1e154 gives infinity, which the tracer
+/// treats as "not finite" and stops).
 fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
-    norm([a[0] - b[0], a[1] - b[1]])
+    DVec2::from(a).distance(b.into())
 }
 
 fn positive(what: &'static str, value: f64) -> Result<()> {

@@ -6,6 +6,8 @@
 //! region on the new field (re-joining a cut line where its continuation meets its own downstream
 //! part), and fills what is left with new lines, all under the usual Jobard–Lefer spacing rules.
 
+use glam::DVec2;
+
 use super::{Entry, Rect, Spacing, Streamline, dist, positive};
 use crate::dynamics::Dynamics;
 use crate::error::{Error, Result};
@@ -298,9 +300,9 @@ impl<D: Dynamics + ?Sized> Spacing<'_, D> {
     fn starts_along(&self, b: usize, d: [f64; 2]) -> bool {
         let Some(line) = self.lines.get(b) else { return false };
         let (Some(p0), Some(p1)) = (line.points.first(), line.points.get(1)) else { return false };
-        let t = [p1[0] - p0[0], p1[1] - p0[1]];
-        let (nt, nd) = (dist(*p0, *p1), (d[0] * d[0] + d[1] * d[1]).sqrt());
-        nt > 0.0 && nd > 0.0 && (t[0] * d[0] + t[1] * d[1]) >= 0.5 * nt * nd
+        let (t, d) = (DVec2::from(*p1) - DVec2::from(*p0), DVec2::from(d));
+        let (nt, nd) = (t.length(), d.length());
+        nt > 0.0 && nd > 0.0 && t.dot(d) >= 0.5 * nt * nd
     }
 }
 

@@ -25,6 +25,7 @@
 //! attracts as a whole: on LASA this rule removed the cycles the funnel had made on GShape and halved the
 //! rows over SEDS (EVALUATION.md, "The funnel").
 
+use glam::{DVec2, DVec3};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
@@ -108,35 +109,22 @@ pub(crate) fn candidates(
     n_out
 }
 
-/// Orthonormal normals of `v` (length `speed > 0`): one in 2-D (`v` turned by +90 degrees), two in 3-D.
+/// Orthonormal normals of `v` (length `speed > 0`): one in 2-D (`v / speed` turned by +90 degrees,
+/// `DVec2::perp`), two in 3-D (`DVec3::any_orthonormal_pair` of `v / speed`: with it a right-handed
+/// orthonormal basis, continuous except where `v_z` changes sign). O(1).
 fn unit_normals(v: &[f64], speed: f64, out: &mut [[f64; 3]; 2]) -> usize {
-    match v.len() {
-        2 => {
-            out[0] = [-v[1] / speed, v[0] / speed, 0.0];
+    match *v {
+        [x, y] => {
+            out[0] = (DVec2::new(x, y) / speed).perp().extend(0.0).to_array();
             1
         }
-        3 => {
-            let u = [v[0] / speed, v[1] / speed, v[2] / speed];
-            // The axis least aligned with u gives a well-conditioned first normal.
-            let least = (0..3).min_by(|&a, &b| u[a].abs().total_cmp(&u[b].abs())).unwrap_or(0);
-            let mut e = [0.0; 3];
-            e[least] = 1.0;
-            let a = normalised(cross(u, e));
-            out[0] = a;
-            out[1] = cross(u, a);
+        [x, y, z] => {
+            let (a, b) = (DVec3::new(x, y, z) / speed).any_orthonormal_pair();
+            *out = [a.to_array(), b.to_array()];
             2
         }
         _ => 0,
     }
-}
-
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-}
-
-fn normalised(v: [f64; 3]) -> [f64; 3] {
-    let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-    [v[0] / n, v[1] / n, v[2] / n]
 }
 
 #[cfg(test)]
