@@ -184,13 +184,11 @@ fn sinc(x: f64) -> f64 {
     }
 }
 
-/// Rodrigues' formula `R = I + A [r]x + B [r]x^2` with `t = |r|`, `A = sin t / t`,
-/// `B = (1 - cos t) / t^2 = (sinc(t/2))^2 / 2` (the half-angle form has no cancellation; the sinc uses its
-/// Taylor series near `t = 0`, so `r = 0` gives exactly `I`). Any `|r|` is accepted. Cost O(1).
-///
-/// Kept instead of `DMat3::from_quat(DQuat::from_scaled_axis(r))` (same rotation, entries within 4e-15,
-/// see the tests): that form rounds `1 - 2 (y^2 + z^2)` on the diagonal, ~1e-16 off the `t^2` series
-/// near the identity, where this one agrees with it to 1e-18.
+/// `R(r)` as a `DMat3` by Rodrigues' formula (see [`rotation_matrix`]). Kept instead of
+/// `DMat3::from_quat(DQuat::from_scaled_axis(r))` (the same rotation, entries within 4e-15 for
+/// `|r| <= 12`, test `rodrigues_matches_glam_quaternion_matrix`) because this is the form the
+/// small-angle series test pins to 1e-18; glam's `DMat3::from_axis_angle` needs a unit axis and forms
+/// `1 - cos t`. Cost O(1).
 fn rodrigues(r: DVec3) -> DMat3 {
     let t = hypot3(r);
     let a = sinc(t);
@@ -238,8 +236,8 @@ pub fn apply_3d(theta: Theta3, f: [f64; 3]) -> [f64; 3] {
 /// normalised (`u x e_y` when `|u_x| > |u_y|`, else `u x e_x`; so `f` along `x` turns about `z`).
 /// Errors with [`Error::CannotCompare`] when a norm is below `min_speed`, zero or not finite. Cost O(1).
 ///
-/// Same rotation as `DQuat::from_rotation_arc(u, v)` (glam 0.34; entries within 1e-13 away from the
-/// antiparallel case), which is not used: it builds the quaternion `(u x v, 1 + u . v)`, whose `w` loses
+/// Same rotation as `DQuat::from_rotation_arc(u, v)` (glam 0.34; matrix entries within 1e-13 when the
+/// angle is over 1e-7 from 0 and `|u + v| > 0.1`), which is not used: it builds the quaternion `(u x v, 1 + u . v)`, whose `w` loses
 /// all digits below 4e-16 near antiparallel, and snaps to the identity or a half turn within ~3e-8 rad
 /// of 0 or pi. Measured over random, nearly parallel and nearly antiparallel unit pairs (test
 /// `agrees_with_glam_rotation_arc`): `|R u - v|` up to 1.9e-6 for glam (angle within 1e-9 of pi),
