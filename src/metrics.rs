@@ -9,6 +9,8 @@
 //! The first two read the model as a velocity field; the last two compare point sequences (e.g. a
 //! reproduction integrated from the demonstration's start).
 
+use glam::DVec2;
+
 use crate::dynamics::Dynamics;
 use crate::error::{Error, Result};
 use crate::recorded::Demonstration;
@@ -190,9 +192,10 @@ pub fn resample_by_index<const D: usize>(points: &[[f64; D]], n: usize) -> Vec<[
         .collect()
 }
 
-/// Area of the triangle `(p, q, r)`: `|(q - p) × (r - p)| / 2`.
+/// Area of the triangle `(p, q, r)`: `|(q - p) × (r - p)| / 2` (`DVec2::perp_dot`).
 fn triangle_area(p: &[f64; 2], q: &[f64; 2], r: &[f64; 2]) -> f64 {
-    0.5 * ((q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])).abs()
+    let p = DVec2::from(*p);
+    0.5 * (DVec2::from(*q) - p).perp_dot(DVec2::from(*r) - p).abs()
 }
 
 /// Swept error area (SEA, Khansari-Zadeh & Billard 2014) between a planar reproduction `r` and a
