@@ -123,6 +123,7 @@ impl GpmdsApp {
             attractor: palette::ATTRACTOR,
             selected: palette::SELECTED,
             rejected: palette::REJECTED,
+            funnel: palette::FUNNEL,
             line: palette::LINE,
             original: palette::ORIGINAL,
         };

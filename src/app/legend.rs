@@ -23,6 +23,8 @@ pub struct LegendStyle {
     pub selected: Color32,
     /// Rejected point colour.
     pub rejected: Color32,
+    /// Funnel row colour.
+    pub funnel: Color32,
     /// Streamline colour.
     pub line: Color32,
     /// Original-flow overlay colour.
@@ -124,10 +126,11 @@ pub fn paint(painter: &Painter, canvas: Rect, layer: HeatLayer, overlay: bool, s
     row(
         &mut y,
         &|at| {
-            painter.circle_filled(at - vec2(5.0, 0.0), 3.0, style.selected);
-            painter.circle_filled(at + vec2(5.0, 0.0), 2.5, style.rejected);
+            painter.circle_filled(at - vec2(7.0, 0.0), 3.0, style.selected);
+            painter.circle_filled(at, 2.5, style.funnel);
+            painter.circle_filled(at + vec2(7.0, 0.0), 2.5, style.rejected);
         },
-        "selected / rejected samples",
+        "selected / funnel / rejected samples",
     );
     row(
         &mut y,

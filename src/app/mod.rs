@@ -87,6 +87,8 @@ mod palette {
     pub const TEXT: Color32 = Color32::from_rgb(190, 196, 208);
     pub const RAW: Color32 = Color32::from_rgb(80, 220, 120);
     pub const SELECTED: Color32 = Color32::from_rgb(255, 70, 220);
+    /// Funnel rows: the selected colour, paler.
+    pub const FUNNEL: Color32 = Color32::from_rgba_premultiplied(140, 38, 121, 140);
     pub const REJECTED: Color32 = Color32::from_rgba_premultiplied(120, 120, 128, 170);
     pub const LINE: Color32 = Color32::from_rgba_premultiplied(190, 200, 215, 200);
     pub const ORIGINAL: Color32 = Color32::from_rgba_premultiplied(50, 95, 150, 150);

@@ -19,6 +19,8 @@ pub struct PointStyle {
     pub selected: Color32,
     /// Rejected by the criterion or a guard.
     pub rejected: Color32,
+    /// Funnel rows (virtual samples).
+    pub funnel: Color32,
 }
 
 fn at(rec: &PointRecord) -> [f64; 2] {
@@ -61,10 +63,9 @@ pub fn paint(
     for rec in points.iter().skip(from).filter(|r| shown(r) && r.gp_index.is_none()) {
         dot(at(rec), 1.5, style.rejected);
     }
-    let funnel = style.selected.gamma_multiply(0.55);
     for i in (0..model.len()).filter(|&i| model.is_funnel_row(i)) {
         let x = model.training_point(i).0;
-        dot([x[0], x.get(1).copied().unwrap_or(0.0)], 2.0, funnel);
+        dot([x[0], x.get(1).copied().unwrap_or(0.0)], 2.0, style.funnel);
     }
     for rec in points.iter().skip(from).filter(|r| r.gp_index.is_some()) {
         dot(at(rec), 3.0, style.selected);
@@ -165,7 +166,8 @@ pub fn tooltip(painter: &Painter, canvas: Rect, p: Pos2, rec: &PointRecord, bg: 
 impl Layer for DiscSprite {
     fn paint(&mut self, cx: &PaintCx<'_>) -> bool {
         if cx.display.points {
-            let style = PointStyle { selected: super::palette::SELECTED, rejected: super::palette::REJECTED };
+            use super::palette::{FUNNEL, REJECTED, SELECTED};
+            let style = PointStyle { selected: SELECTED, rejected: REJECTED, funnel: FUNNEL };
             let sprite = self.id(cx.ctx);
             paint(cx.painter, cx.session, cx.picked, cx.to_screen, style, sprite);
         }

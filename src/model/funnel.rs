@@ -5,9 +5,9 @@
 //! neighbouring paths onto the demonstration: a reproduction that starts a little off the data, or drifts
 //! off it by the 10 degrees J2 tolerates, follows a parallel path and, at a bend, leaves the region the GP
 //! reshapes (EVALUATION.md, "Held-out SEDS + GP-MDS: why it fails"). The funnel offers, with every
-//! demonstrated sample `(x, xdot)` the model selects, two more (2-D; four in 3-D) at `y = x + d n`, for each unit normal
-//! `n` of `xdot` (`n . xdot = 0`), `d = offset l`, with the demonstrated velocity turned by `angle`
-//! towards the demonstration:
+//! demonstrated sample `(x, xdot)` the model selects, two more (2-D; four in 3-D) at `y = x + d n`,
+//! for each unit normal `n` of `xdot` (`n . xdot = 0`), `d = offset l`, with the demonstrated velocity
+//! turned by `angle` towards the demonstration:
 //!
 //! `w = cos(angle) xdot - sin(angle) |xdot| n`.
 //!
@@ -25,8 +25,8 @@
 //! inner radius, and when the budget is full (the funnel never prunes); and an accepted sample removes
 //! the nearest funnel row of an earlier stroke within `d` whose rotation differs from its target by more
 //! than `angle / 2` (reported as [`crate::selection::Decision::pruned`]). The band of demonstrations then
-//! attracts as a whole: on LASA this rule removed the cycles the funnel had made on GShape and halved the
-//! rows over SEDS (EVALUATION.md, "The funnel").
+//! attracts as a whole (on LASA this rule raised e_dot and DTWD below the base from 29 to 30 of 30
+//! shapes and cut the rows by a quarter; EVALUATION.md, "The funnel").
 
 use glam::{DVec2, DVec3};
 use serde::{Deserialize, Serialize};
