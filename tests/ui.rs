@@ -527,7 +527,9 @@ fn until_replayed(h: &mut Harness<'_, GpmdsApp>, limit: usize) -> usize {
 #[test]
 fn a_new_base_and_rejudging_replay_over_frames_and_land_on_the_blocking_result() {
     let mut h = harness();
-    let session = large_session(&h, 400);
+    // Large enough that each replay outlasts a frame (20 ms of replay per frame) in an optimised test
+    // build too.
+    let session = large_session(&h, 1500);
     h.state_mut().replace_session(session.clone());
     h.run_steps(2);
     let before = h.state().session().to_json();
@@ -562,8 +564,9 @@ fn a_new_base_and_rejudging_replay_over_frames_and_land_on_the_blocking_result()
 #[test]
 fn cancelling_a_replay_keeps_the_model_and_the_sliders() {
     let mut h = harness();
-    // Large enough that the replay outlasts the frames before the click (20 ms of replay per frame).
-    let session = large_session(&h, 900);
+    // Large enough that the replay outlasts the frames before the click (20 ms of replay per frame),
+    // in an optimised test build too.
+    let session = large_session(&h, 1500);
     h.state_mut().replace_session(session);
     h.run_steps(2);
     let before = h.state().session().to_json();
