@@ -127,7 +127,8 @@ test('a left drag draws a stroke along its path', async () => {
   assert.ok(s1.collected >= s0.collected + 10, `collected ${s0.collected} -> ${s1.collected}`);
   assert.ok(s1.revision > s0.revision, `revision ${s0.revision} -> ${s1.revision}`);
   assert.ok(s1.selected > s0.selected, `selected ${s0.selected} -> ${s1.selected}`);
-  assert.equal(s1.m, s1.selected);
+  // The GP's rows: the selected samples plus at most two funnel rows beside each.
+  assert.ok(s1.m >= s1.selected && s1.m <= 3 * s1.selected, `M ${s1.m}, selected ${s1.selected}`);
   const afterImg = await screenshot('app-after-drag.png');
   let changed = 0;
   const n = 40;
