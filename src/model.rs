@@ -561,18 +561,7 @@ impl GpMds {
     /// O(M D).
     fn conflicting_point(&self, x: &[f64], target: &[f64]) -> Result<Option<usize>> {
         let Some(c) = self.settings.conflicts else { return Ok(None) };
-        let r2 = (c.radius * self.settings.gp.length_scale).powi(2);
-        let mut best: Option<(f64, usize)> = None;
-        for i in 0..self.gp.len() {
-            let d2 = crate::kernel::sq_dist(x, self.gp.input(i));
-            if d2 > r2 || self.strokes[i].stroke == self.stroke || best.is_some_and(|(b, _)| b <= d2) {
-                continue;
-            }
-            if self.modulation.rotation_distance(target, self.gp.target(i))? > c.min_angle {
-                best = Some((d2, i));
-            }
-        }
-        Ok(best.map(|(_, i)| i))
+        self.nearest_differing_row(x, target, c.radius * self.settings.gp.length_scale, c.min_angle, |_| true)
     }
 
     /// The funnel row of an earlier stroke that a demonstrated target at `x` displaces, if any: the
@@ -581,16 +570,30 @@ impl GpMds {
     /// towards it). O(M D).
     fn displaced_funnel_row(&self, x: &[f64], target: &[f64]) -> Result<Option<usize>> {
         let Some(f) = self.settings.funnel else { return Ok(None) };
-        let r2 = (f.offset * self.settings.gp.length_scale).powi(2);
+        let d = f.offset * self.settings.gp.length_scale;
+        self.nearest_differing_row(x, target, d, 0.5 * f.angle, |o| o.funnel)
+    }
+
+    /// The row of another stroke nearest `x` within `radius`, passing `keep`, whose rotation differs
+    /// from `target` by more than `min_angle`. O(M D).
+    fn nearest_differing_row(
+        &self,
+        x: &[f64],
+        target: &[f64],
+        radius: f64,
+        min_angle: f64,
+        keep: impl Fn(Origin) -> bool,
+    ) -> Result<Option<usize>> {
+        let r2 = radius * radius;
         let mut best: Option<(f64, usize)> = None;
         for i in 0..self.gp.len() {
             let origin = self.strokes[i];
             let d2 = crate::kernel::sq_dist(x, self.gp.input(i));
-            if !origin.funnel || origin.stroke == self.stroke || d2 > r2 || best.is_some_and(|(b, _)| b <= d2)
+            if d2 > r2 || origin.stroke == self.stroke || !keep(origin) || best.is_some_and(|(b, _)| b <= d2)
             {
                 continue;
             }
-            if self.modulation.rotation_distance(target, self.gp.target(i))? > 0.5 * f.angle {
+            if self.modulation.rotation_distance(target, self.gp.target(i))? > min_angle {
                 best = Some((d2, i));
             }
         }
