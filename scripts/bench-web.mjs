@@ -4,7 +4,7 @@
 // layers off); `--scale=2` runs at device scale 2 (a 1280x800 window started with
 // --force-device-scale-factor, see tests/e2e/lib/browser.mjs: four times the pixels), `--scale=1` the
 // same recipe at scale 1 (the baseline for it). Without --scale: the 1280x800 viewport of the e2e tests.
-// GPMDS_BENCH=slider (or rejudge) runs that bench instead of draw; CHROMIUM_PATH overrides /usr/bin/chromium.
+// GPMDS_BENCH=slider (or rejudge, history, feed, seds) runs that bench instead of draw; CHROMIUM_PATH overrides /usr/bin/chromium.
 import fs from 'node:fs/promises';
 import os from 'node:os';
 import path from 'node:path';

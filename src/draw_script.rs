@@ -1,6 +1,6 @@
 //! The benchmarks' drawing session (`?bench=draw`, `benches/draw.rs`, `tests/gp_drift.rs`): seeded
 //! synthetic fill strokes until the GP holds about [`TARGET_SELECTED`] points, then one pen path
-//! sampled at 60 Hz.
+//! sampled at 60 Hz; and the job benchmarks' demonstration set ([`demo_set_csv`]).
 
 use crate::demonstration::TrainingPair;
 
@@ -75,6 +75,29 @@ impl FillStrokes {
     }
 }
 
+/// Demonstrations in [`demo_set_csv`].
+pub const DEMO_SET_DEMOS: usize = 7;
+/// Samples per demonstration in [`demo_set_csv`].
+pub const DEMO_SET_SAMPLES: usize = 1000;
+
+/// The job benchmarks' demonstration set, as the `demo,t,x,y` CSV a user would drop: seven
+/// LASA-like demonstrations of 1000 samples over 4 s, starting a few centimetres apart at the upper
+/// left and spiralling in to the origin by 1.5 rad, at rest at both ends (smoothstep timing).
+pub fn demo_set_csv() -> String {
+    let mut csv = String::from("demo,t,x,y\n");
+    for demo in 0..DEMO_SET_DEMOS {
+        let k = demo as f64;
+        let (r0, a0) = (1.6 + 0.05 * k, 2.4 + 0.06 * k);
+        for i in 0..DEMO_SET_SAMPLES {
+            let u = i as f64 / (DEMO_SET_SAMPLES - 1) as f64;
+            let s = u * u * (3.0 - 2.0 * u);
+            let (r, a) = (r0 * (1.0 - s), a0 + 1.5 * s);
+            csv.push_str(&format!("{},{:.4},{:.6},{:.6}\n", demo + 1, 4.0 * u, r * a.cos(), r * a.sin()));
+        }
+    }
+    csv
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -89,5 +112,19 @@ mod tests {
         let all = std::iter::from_fn(|| a.next_batch(0)).count();
         assert_eq!(all, MAX_FILL_STROKES / FILL_PER_FRAME);
         assert_eq!(pen_sample(60), (1.0, pen_at(1.0)));
+    }
+
+    #[test]
+    fn the_demo_set_reads_as_seven_demonstrations_at_rest_at_both_ends() {
+        let parsed = crate::demo_csv::parse_csv(&demo_set_csv());
+        let Ok(crate::demo_csv::CsvDemos::Planar(demos)) = parsed else { panic!("{parsed:?}") };
+        assert_eq!(demos.len(), DEMO_SET_DEMOS);
+        for d in &demos {
+            assert_eq!(d.pos.len(), DEMO_SET_SAMPLES);
+            let speed = |i: usize| d.vel[i][0].hypot(d.vel[i][1]);
+            assert!(speed(0) < 0.01 && speed(DEMO_SET_SAMPLES - 1) < 0.01, "at rest at both ends");
+            assert!(speed(DEMO_SET_SAMPLES / 2) > 0.5, "moving in the middle");
+            assert!(d.pos[DEMO_SET_SAMPLES - 1][0].hypot(d.pos[DEMO_SET_SAMPLES - 1][1]) < 1e-6);
+        }
     }
 }

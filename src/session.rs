@@ -79,6 +79,8 @@ struct ActiveStroke {
     gp_len_before: usize,
     points_before: usize,
     pruned: bool,
+    /// [`Session::active_stroke_number`].
+    serial: u64,
 }
 
 /// Bookkeeping for an applied stroke, so that undoing it can truncate instead of replaying.
@@ -119,6 +121,8 @@ pub struct Session {
     redo: Vec<(Operation, PenStroke)>,
     points: Vec<PointRecord>,
     active: Option<ActiveStroke>,
+    /// Strokes begun so far (numbers the active one).
+    strokes_begun: u64,
 }
 
 impl Session {
@@ -132,6 +136,7 @@ impl Session {
             redo: Vec::new(),
             points: Vec::new(),
             active: None,
+            strokes_begun: 0,
         })
     }
 
@@ -197,8 +202,39 @@ impl Session {
             gp_len_before: self.model.len(),
             points_before: self.points.len(),
             pruned: false,
+            serial: self.strokes_begun,
         });
+        self.strokes_begun += 1;
         Ok(())
+    }
+
+    /// The number of the active stroke (strokes are numbered as they begin), if one is active: lets a
+    /// caller that streams pairs ([`Session::push_pairs`]) tell its own stroke from someone else's.
+    pub fn active_stroke_number(&self) -> Option<u64> {
+        self.active.as_ref().map(|a| a.serial)
+    }
+
+    /// Offers training pairs (e.g. a chunk of a demonstration from a file) in the active stroke,
+    /// starting one if none is active; they are recorded with it when it ends. Pairs of the wrong
+    /// dimension or with a non-finite value are an error and change nothing. O(pairs) offers.
+    pub fn push_pairs(&mut self, pairs: Vec<TrainingPair>) -> Result<Offered> {
+        let dim = self.model.modulation().dim();
+        for p in &pairs {
+            for v in [&p.x, &p.xdot] {
+                if v.len() != dim {
+                    return Err(Error::DimensionMismatch {
+                        what: "training pair",
+                        expected: dim,
+                        got: v.len(),
+                    });
+                }
+                crate::error::ensure_finite("training pair", v)?;
+            }
+        }
+        if self.active.is_none() {
+            self.begin_stroke()?;
+        }
+        self.offer_pairs(pairs)
     }
 
     /// Feeds one pen sample (time in seconds, position); the stroke keeps it. New training pairs are

@@ -60,7 +60,8 @@ pub fn demos_panel(ui: &mut Ui, state: &mut DemosState) -> DemosAction {
         );
     }
     if let Some(m) = state.metrics {
-        ui.monospace(format!("Vrmse {:.3}   e_dot {:.3}", m.vrmse, m.edot));
+        let updating = if state.metrics_updating() { "  (updating)" } else { "" };
+        ui.monospace(format!("Vrmse {:.3}   e_dot {:.3}{updating}", m.vrmse, m.edot));
     }
     action
 }

@@ -88,9 +88,16 @@ impl GpmdsApp {
         self.doc.epoch += 1;
     }
 
-    /// Redoes the last undone operation.
+    /// Redoes the last undone operation (spread over frames in a large model: a stroke's redo offers
+    /// every one of its samples again).
     pub fn redo(&mut self) {
         self.settle_replay();
+        if self.replays_live() {
+            if let Some(replay) = self.doc.session.begin_redo() {
+                self.jobs.replay = Some(RunningReplay::new(replay, After::Redo));
+            }
+            return;
+        }
         match self.doc.session.redo() {
             Ok(true) => self.doc.epoch += 1,
             Ok(false) => {}

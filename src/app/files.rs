@@ -66,7 +66,7 @@ impl GpmdsApp {
         } else {
             match self.io.data.load(name, bytes) {
                 Ok(()) => {
-                    self.io.metrics_rev = None;
+                    self.io.data.metrics_job = None;
                     self.canvas.needs_fit = true;
                     self.messages.set_note(None);
                     self.messages.clear_error();
@@ -95,7 +95,7 @@ impl GpmdsApp {
         self.doc.picked = None;
         self.jobs.fit = None;
         self.jobs.fit_progress = None;
-        self.io.metrics_rev = None;
+        self.io.data.metrics_job = None;
         self.canvas.needs_fit = true;
         self.doc.epoch += 1;
         self.messages.clear_error();
@@ -119,15 +119,8 @@ impl GpmdsApp {
             self.io.inbox.open_picker(ctx);
         }
         let attractor = self.attractor().unwrap_or([0.0, 0.0]);
-        if action.learn_seds
-            && let Some(loaded) = &self.io.data.loaded
-        {
-            self.start_seds(SedsJob::from_demos(
-                loaded,
-                self.io.data.subsample,
-                attractor,
-                &SedsParams::default(),
-            ));
+        if action.learn_seds {
+            self.learn_seds_from_demos();
         }
         self.session_actions(session_action, attractor);
         match self.io.data.feed_frame(&mut self.doc.session) {
@@ -140,12 +133,8 @@ impl GpmdsApp {
         }
         self.step_seds(ctx);
         let revision = self.fingerprint();
-        if self.io.data.loaded.is_some()
-            && self.io.data.feeder.is_none()
-            && self.io.metrics_rev != Some(revision)
-        {
-            self.io.data.refresh_metrics(self.doc.session.model());
-            self.io.metrics_rev = Some(revision);
+        if self.io.data.metrics_frame(self.doc.session.model(), revision, METRICS_BUDGET_MS) {
+            ctx.request_repaint();
         }
     }
 
@@ -187,6 +176,15 @@ impl GpmdsApp {
         }
     }
 
+    /// "Learn SEDS": starts a fit to the loaded demonstrations (none loaded: nothing happens).
+    pub(super) fn learn_seds_from_demos(&mut self) {
+        let attractor = self.attractor().unwrap_or([0.0, 0.0]);
+        if let Some(loaded) = &self.io.data.loaded {
+            let params = SedsParams::default();
+            self.start_seds(SedsJob::from_demos(loaded, self.io.data.subsample, attractor, &params));
+        }
+    }
+
     pub(super) fn start_seds(&mut self, job: crate::Result<SedsJob>) {
         match job {
             Ok(job) => {
@@ -200,6 +198,10 @@ impl GpmdsApp {
     pub(super) fn step_seds(&mut self, ctx: &egui::Context) {
         let Some(job) = self.jobs.seds.as_mut() else { return };
         match job.step(5) {
+            JobState::Mixture { em_iteration } => {
+                self.messages.set_job(format!("SEDS: fitting the mixture (EM iteration {em_iteration})"));
+                ctx.request_repaint();
+            }
             JobState::Running { iteration, loss } => {
                 self.messages.set_job(format!("SEDS: iteration {iteration}, loss {loss:.4}"));
                 ctx.request_repaint();
@@ -257,6 +259,10 @@ pub(super) struct SessionAction {
 }
 
 /// The job line once SEDS has replaced the original dynamics.
+/// CPU per frame given to the demonstration metrics (7000 LASA samples at M = 1000 take tens of
+/// milliseconds in the browser).
+const METRICS_BUDGET_MS: f64 = 3.0;
+
 pub(super) const SEDS_LEARNED: &str = "SEDS learned: the flow follows the demonstrations; draw corrections";
 
 /// Save / share the session and learn the original dynamics from the drawn strokes (SEDS).

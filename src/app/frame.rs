@@ -106,7 +106,10 @@ impl GpmdsApp {
 
     pub(super) fn run_bench(&mut self, cpu_ms: Option<f32>) {
         let Some(bench) = self.probe.bench.as_mut() else { return };
-        let busy = self.jobs.live_params.is_running() || self.jobs.replay.is_some();
+        let busy = self.jobs.live_params.is_running()
+            || self.jobs.replay.is_some()
+            || self.jobs.seds.is_some()
+            || self.io.data.feeder.is_some();
         bench.observe(self.doc.session.model().settings().gp.length_scale, busy, clock::now_ms());
         let step = bench.tick(cpu_ms, self.doc.session.model().len());
         match step {
@@ -128,7 +131,23 @@ impl GpmdsApp {
                 self.controls.model.length_scale = l;
                 self.apply_model(false);
             }
+            BenchStep::Action(action) => self.bench_action(action),
             BenchStep::Idle => {}
+        }
+    }
+
+    /// A job benchmark's action, done as the panel's button (or a dropped file) would.
+    fn bench_action(&mut self, action: Action) {
+        match action {
+            Action::Clear => self.clear(),
+            Action::Undo => self.undo(),
+            Action::Redo => self.redo(),
+            Action::OpenDemos => {
+                let csv = self.probe.bench.as_ref().and_then(|b| b.demo_set().map(str::to_owned));
+                self.open_bytes("bench-demos.csv", csv.unwrap_or_default().as_bytes());
+            }
+            Action::Feed => self.io.data.start_feed(),
+            Action::LearnSeds => self.learn_seds_from_demos(),
         }
     }
 

@@ -49,6 +49,7 @@ use egui::{Align2, FontId, Key, Modifiers, Pos2, Rect, Ui};
 
 use crate::clock;
 use crate::geometry;
+use crate::interactive::bench_script::Action;
 use crate::interactive::{bench, examples, exit_after, frame_parts, params_change, seds_job, status};
 use crate::render::FieldKey;
 use bench::{Bench, BenchKind, BenchStep};

@@ -127,8 +127,6 @@ pub struct Probe {
 pub struct Io {
     pub data: DemosState,
     pub inbox: FileInbox,
-    /// The demonstration metrics are for this fingerprint.
-    pub metrics_rev: Option<u64>,
     pub picture: PictureJob,
     pub pictures: usize,
 }

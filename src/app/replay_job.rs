@@ -1,5 +1,5 @@
 //! Replays of the session's history (a new base system from the sliders or from SEDS, "Re-judge all
-//! samples", an undo past a deletion, clear or prune) spread over frames, with progress and a cancel button over the canvas.
+//! samples", an undo past a deletion, clear or prune, a redo) spread over frames, with progress and a cancel button over the canvas.
 //!
 //! The canvas shows a preview meanwhile where one exists (for a new base: the current corrections over
 //! it, `GpMds::preview_base`), else the session's current model, until the replay is installed
@@ -16,8 +16,9 @@ use crate::session::{Replay, Session};
 use super::controls::BaseSettings;
 use crate::clock;
 
-/// Models with fewer points replay at once.
-pub const LIVE_MIN_POINTS: usize = 300;
+/// Histories with fewer offered samples replay at once. The replay's cost is the history's (every
+/// sample offered again), not the current model's: undoing a clear of M = 1000 starts from M = 0.
+pub const LIVE_MIN_OFFERS: usize = 300;
 /// CPU per frame given to a replay.
 pub const FRAME_BUDGET_MS: f64 = 20.0;
 /// Work units between two looks at the clock (an offer is O(M), O(M^2) if selected).
@@ -34,6 +35,8 @@ pub enum After {
     Rejudge,
     /// The last operation was undone.
     Undo,
+    /// The last undone operation was redone.
+    Redo,
 }
 
 /// A replay in progress.
@@ -98,6 +101,7 @@ impl RunningReplay {
             After::Seds => "SEDS learned: re-deriving every target over it",
             After::Rejudge => "Re-judging every sample",
             After::Undo => "Undo: replaying the history",
+            After::Redo => "Redo: replaying the stroke",
         };
         let mut cancel = false;
         egui::Area::new(egui::Id::unique("replay_progress"))

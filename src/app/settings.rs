@@ -179,7 +179,7 @@ impl GpmdsApp {
 
     /// True when replays of the history are large enough to spread over frames.
     pub(super) fn replays_live(&self) -> bool {
-        self.doc.session.model().len() >= replay_job::LIVE_MIN_POINTS
+        self.doc.session.points().len() >= replay_job::LIVE_MIN_OFFERS
     }
 
     /// Finishes a running replay now (blocking): anything that edits the session first waits for it.
@@ -213,6 +213,7 @@ impl GpmdsApp {
                     After::Seds => self.messages.set_job(SEDS_LEARNED),
                     After::Rejudge => {}
                     After::Undo => self.undone(),
+                    After::Redo => {}
                 }
                 self.doc.epoch += 1;
                 self.messages.clear_error();
@@ -231,7 +232,7 @@ impl GpmdsApp {
                 match after {
                     After::Base(_) => self.controls.base = self.doc.applied_base,
                     After::Seds => self.messages.set_job("SEDS result discarded"),
-                    After::Rejudge | After::Undo => {}
+                    After::Rejudge | After::Undo | After::Redo => {}
                 }
             }
         }

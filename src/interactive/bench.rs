@@ -1,5 +1,6 @@
-//! The scripted benchmarks: drawing (`?bench=draw` on the web, `GPMDS_BENCH=draw` natively) and the
-//! length-scale slider (`?bench=slider`, `GPMDS_BENCH=slider`).
+//! The scripted benchmarks: drawing (`?bench=draw` on the web, `GPMDS_BENCH=draw` natively), the
+//! length-scale slider (`?bench=slider`, `GPMDS_BENCH=slider`), re-judging (`rejudge`) and the job
+//! benchmarks (`history`, `feed`, `seds`: [`super::bench_script`]).
 //!
 //! Phase "fill" offers synthetic curved strokes (as whole demonstrations) until the GP holds about
 //! [`TARGET_SELECTED`] points. Phase "warm" draws the measured pen stroke once, unmeasured, and undoes
@@ -22,6 +23,7 @@ use crate::demonstration::TrainingPair;
 pub use crate::draw_script::{DRAW_FRAMES, TARGET_SELECTED};
 use crate::draw_script::{FillStrokes, pen_sample};
 
+use super::bench_script::{self, Action, ActionScript, ScriptStep};
 use super::frame_parts::{FrameParts, PartsSummary};
 use super::status::{BenchReport, FrameTimes, percentile};
 
@@ -39,6 +41,12 @@ pub enum BenchKind {
     Slider,
     /// "Re-judge all samples" at M = 1000 (`rejudge`): a replay of the whole history.
     Rejudge,
+    /// Clear, undo, undo, redo at M = 1000 (`history`; [`super::bench_script::HISTORY`]).
+    History,
+    /// Open and feed a demonstration set at M = 1000 (`feed`).
+    Feed,
+    /// Open a demonstration set and learn SEDS from it at M = 1000 (`seds`).
+    Seds,
 }
 
 impl BenchKind {
@@ -48,6 +56,9 @@ impl BenchKind {
             "draw" => Some(Self::Draw),
             "slider" => Some(Self::Slider),
             "rejudge" => Some(Self::Rejudge),
+            "history" => Some(Self::History),
+            "feed" => Some(Self::Feed),
+            "seds" => Some(Self::Seds),
             _ => None,
         }
     }
@@ -58,6 +69,19 @@ impl BenchKind {
             Self::Draw => "draw",
             Self::Slider => "slider",
             Self::Rejudge => "rejudge",
+            Self::History => "history",
+            Self::Feed => "feed",
+            Self::Seds => "seds",
+        }
+    }
+
+    /// The actions of a job benchmark, `None` for the others.
+    fn script(self) -> Option<&'static [Action]> {
+        match self {
+            Self::History => Some(bench_script::HISTORY),
+            Self::Feed => Some(bench_script::FEED),
+            Self::Seds => Some(bench_script::SEDS),
+            Self::Draw | Self::Slider | Self::Rejudge => None,
         }
     }
 }
@@ -79,6 +103,8 @@ pub enum BenchStep {
     SetLengthScale(f64),
     /// Press "Re-judge all samples".
     Rejudge,
+    /// A job benchmark's next action.
+    Action(Action),
     /// Nothing.
     Idle,
 }
@@ -112,6 +138,11 @@ pub struct Bench {
     starts: Vec<f64>,
     /// CPU time of each measured frame, in the same order.
     cpu: Vec<f32>,
+    /// The job benchmarks' actions.
+    script: Option<ActionScript>,
+    /// The demonstration set the job benchmarks open, made before the first measured frame (formatting
+    /// 7000 rows takes the browser tens of milliseconds, a cost no user's file has).
+    demo_set: Option<String>,
     report: BenchReport,
 }
 
@@ -133,6 +164,8 @@ impl Default for Bench {
             parts: Vec::with_capacity(DRAW_FRAMES + 8),
             starts: Vec::with_capacity(DRAW_FRAMES + 8),
             cpu: Vec::with_capacity(DRAW_FRAMES + 8),
+            script: None,
+            demo_set: None,
             report: BenchReport { kind: "draw", phase: "fill", ..BenchReport::default() },
         }
     }
@@ -141,7 +174,10 @@ impl Default for Bench {
 impl Bench {
     /// A benchmark of the given kind.
     pub fn new(kind: BenchKind) -> Self {
-        let mut b = Self { kind, ..Self::default() };
+        let script = kind.script();
+        let opens_demos = script.is_some_and(|s| s.contains(&Action::OpenDemos));
+        let demo_set = opens_demos.then(crate::draw_script::demo_set_csv);
+        let mut b = Self { kind, script: script.map(ActionScript::new), demo_set, ..Self::default() };
         b.report.kind = kind.name();
         b
     }
@@ -176,6 +212,10 @@ impl Bench {
                         self.draw_frame = 0;
                         self.changed_ms = self.now_ms;
                         return BenchStep::Rejudge;
+                    }
+                    BenchKind::History | BenchKind::Feed | BenchKind::Seds => {
+                        self.report.phase = "script";
+                        return self.script_step(None, selected);
                     }
                     BenchKind::Draw => {}
                 }
@@ -237,7 +277,23 @@ impl Bench {
                 }
                 BenchStep::Idle
             }
+            "script" => self.script_step(cpu_ms, selected),
             _ => BenchStep::Idle,
+        }
+    }
+
+    /// A job benchmark's frame: the next action, a wait, or the end.
+    fn script_step(&mut self, cpu_ms: Option<f32>, selected: usize) -> BenchStep {
+        let Some(script) = self.script.as_mut() else { return BenchStep::Idle };
+        // Every frame of the script is measured: its parts pair with the CPU time the next tick brings.
+        self.measuring = true;
+        match script.tick(cpu_ms, self.busy, selected, self.now_ms) {
+            ScriptStep::Do(action) => BenchStep::Action(action),
+            ScriptStep::Wait => BenchStep::Idle,
+            ScriptStep::Done => {
+                self.finish();
+                BenchStep::Idle
+            }
         }
     }
 
@@ -282,6 +338,10 @@ impl Bench {
         if self.kind == BenchKind::Rejudge {
             self.cpu = std::mem::take(&mut self.settle_cpu);
         }
+        if let Some(script) = &self.script {
+            self.cpu = script.frame_times().to_vec();
+            self.report.actions = script.reports().to_vec();
+        }
         let frames: Vec<_> = self.parts.iter().copied().zip(self.cpu.iter().copied()).collect();
         self.report.parts = PartsSummary::of(&frames);
         let r = &mut self.report;
@@ -306,6 +366,20 @@ impl Bench {
                 r.p50,
                 r.p95,
                 r.max
+            );
+            return;
+        }
+        if self.script.is_some() {
+            log::info!(
+                "gpmds bench={}: M ~ {}, {} frames, frame CPU p50 {:?} ms, p95 {:?} ms, max {:?} ms; \
+                 actions: {:?}",
+                self.kind.name(),
+                r.selected,
+                r.frames,
+                r.p50,
+                r.p95,
+                r.max,
+                r.actions
             );
             return;
         }
@@ -340,6 +414,11 @@ impl Bench {
             r.reflect_ms_p95,
             r.parts.slowest
         );
+    }
+
+    /// The demonstration set [`Action::OpenDemos`] opens (as a dropped `demo,t,x,y` file).
+    pub fn demo_set(&self) -> Option<&str> {
+        self.demo_set.as_deref()
     }
 
     /// The report so far.

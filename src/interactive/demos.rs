@@ -7,14 +7,19 @@
 
 use thiserror::Error;
 
+use crate::clock;
 use crate::demo_csv::{CsvDemos, CsvError, parse_csv_bytes};
 use crate::demonstration::TrainingPair;
 use crate::dynamics::Dynamics;
 use crate::lasa::{LasaError, parse_lasa};
-use crate::metrics::{edot_with, vrmse_with};
 use crate::recorded::Demonstration2;
 use crate::session::Session;
 
+pub use super::demo_metrics::{DemoMetrics, MetricsJob, demo_metrics};
+
+/// CPU per frame the feeder may spend offering pairs (a selected pair with its funnel rows costs a few
+/// milliseconds at M = 1000 in the browser).
+pub const FEED_BUDGET_MS: f64 = 8.0;
 /// First bytes of every MATLAB level-5 MAT-file.
 const MAT_MAGIC: &[u8] = b"MATLAB 5.0 MAT-file";
 /// Half-extent of the world box a loaded shape is scaled into.
@@ -155,35 +160,6 @@ impl LoadedDemos {
     }
 }
 
-/// Fit of a model to the loaded demonstrations ([`crate::metrics`]).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct DemoMetrics {
-    /// Velocity RMSE in data units / s (world RMSE times `s`: the metric of the scaled model).
-    pub vrmse: f64,
-    /// Mean directional error `1 - cos`, in [0, 2].
-    pub edot: f64,
-}
-
-/// Vrmse and e_dot of `model` (world units) on `demos`, reported in data units. Errors: a model that
-/// is not planar. Cost: two model evaluations per sample.
-pub fn demo_metrics(demos: &LoadedDemos, model: &dyn Dynamics) -> crate::Result<DemoMetrics> {
-    if model.dim() != 2 {
-        return Err(crate::Error::DimensionMismatch {
-            what: "model dimension",
-            expected: 2,
-            got: model.dim(),
-        });
-    }
-    let field = |x: &[f64; 2]| {
-        let mut out = [0.0; 2];
-        model.velocity_into(x, &mut out);
-        out
-    };
-    let vrmse = vrmse_with(demos.demos(), field)? * demos.scale();
-    let edot = edot_with(demos.demos(), field)?;
-    Ok(DemoMetrics { vrmse, edot })
-}
-
 /// How far a [`Feeder`] is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct FeedProgress {
@@ -196,8 +172,10 @@ pub struct FeedProgress {
 }
 
 /// Streams loaded demonstrations into a session, a few pairs per frame, so the user sees each point
-/// accepted or rejected. Each chunk enters as one [`Session::add_pairs`] stroke (undoable on its own);
-/// a new demonstration always starts a new chunk.
+/// accepted or rejected. Each demonstration enters as one stroke, as `gpmds-eval` offers it (the
+/// funnel's rules tell strokes apart), and is undone as a whole. If something else ends the feeder's
+/// stroke meanwhile (an undo, a new setting), the rest of the demonstration goes on in a new stroke;
+/// while another stroke is active (the user drawing) the feeder waits.
 #[derive(Debug, Clone)]
 pub struct Feeder {
     queue: Vec<Vec<TrainingPair>>,
@@ -205,6 +183,8 @@ pub struct Feeder {
     next: usize,
     offered: usize,
     total: usize,
+    /// The feeder's stroke ([`Session::active_stroke_number`]), while one is open.
+    stroke: Option<u64>,
 }
 
 impl Feeder {
@@ -212,31 +192,45 @@ impl Feeder {
     pub fn new(demos: &LoadedDemos, subsample: usize) -> Self {
         let queue = demos.training_pairs(subsample);
         let total = queue.iter().map(Vec::len).sum();
-        Self { queue, demo: 0, next: 0, offered: 0, total }
+        Self { queue, demo: 0, next: 0, offered: 0, total, stroke: None }
     }
 
-    /// Offers up to `per_frame` (at least 1) more pairs. On an error (a replay failure in the session)
-    /// the feeder stops and reports it; the session keeps the chunks already added. Cost: the session's
-    /// offer cost per pair.
-    pub fn step(&mut self, session: &mut Session, per_frame: usize) -> crate::Result<FeedProgress> {
-        let mut budget = per_frame.max(1);
-        while budget > 0 {
-            let Some(demo) = self.queue.get(self.demo) else { break };
-            if self.next >= demo.len() {
-                self.demo += 1;
-                self.next = 0;
-                continue;
+    /// Offers up to `per_frame` (at least 1) more pairs, stopping early once `budget_ms` is spent
+    /// (after at least one). On an error the feeder stops and reports it; the session keeps the pairs
+    /// already offered. Cost: the session's offer cost per pair.
+    pub fn step(
+        &mut self,
+        session: &mut Session,
+        per_frame: usize,
+        budget_ms: f64,
+    ) -> crate::Result<FeedProgress> {
+        let t0 = clock::now_ms();
+        for _ in 0..per_frame.max(1) {
+            let Some(pair) = self.queue.get(self.demo).and_then(|d| d.get(self.next)).cloned() else {
+                break;
+            };
+            match session.active_stroke_number() {
+                Some(id) if Some(id) != self.stroke => break,
+                Some(_) => {}
+                None => {
+                    session.begin_stroke()?;
+                    self.stroke = session.active_stroke_number();
+                }
             }
-            let end = (self.next + budget).min(demo.len());
-            let chunk = demo[self.next..end].to_vec();
-            let n = chunk.len();
-            if let Err(e) = session.add_pairs(chunk) {
+            if let Err(e) = session.push_pairs(vec![pair]) {
                 self.demo = self.queue.len();
                 return Err(e);
             }
-            self.next = end;
-            self.offered += n;
-            budget -= n;
+            (self.next, self.offered) = (self.next + 1, self.offered + 1);
+            if self.queue.get(self.demo).is_some_and(|d| self.next >= d.len()) {
+                if self.stroke.is_some() && session.active_stroke_number() == self.stroke {
+                    session.end_stroke();
+                }
+                (self.stroke, self.demo, self.next) = (None, self.demo + 1, 0);
+            }
+            if clock::now_ms() - t0 >= budget_ms {
+                break;
+            }
         }
         Ok(self.progress())
     }
@@ -256,6 +250,8 @@ pub struct DemosState {
     pub feeder: Option<Feeder>,
     /// Last computed metrics (the app recomputes them when the model changes).
     pub metrics: Option<DemoMetrics>,
+    /// The metrics of the current model, being computed.
+    pub metrics_job: Option<MetricsJob>,
     /// Offer every `subsample`-th sample (>= 1).
     pub subsample: usize,
     /// Pairs offered per frame while feeding (>= 1).
@@ -264,7 +260,7 @@ pub struct DemosState {
 
 impl Default for DemosState {
     fn default() -> Self {
-        Self { loaded: None, feeder: None, metrics: None, subsample: 10, per_frame: 4 }
+        Self { loaded: None, feeder: None, metrics: None, metrics_job: None, subsample: 10, per_frame: 4 }
     }
 }
 
@@ -275,6 +271,7 @@ impl DemosState {
         self.loaded = Some(d);
         self.feeder = None;
         self.metrics = None;
+        self.metrics_job = None;
         Ok(())
     }
 
@@ -288,7 +285,7 @@ impl DemosState {
     pub fn feed_frame(&mut self, session: &mut Session) -> crate::Result<bool> {
         let Some(feeder) = self.feeder.as_mut() else { return Ok(false) };
         let before = feeder.progress().offered;
-        match feeder.step(session, self.per_frame) {
+        match feeder.step(session, self.per_frame, FEED_BUDGET_MS) {
             Ok(p) => {
                 if p.done {
                     self.feeder = None;
@@ -302,9 +299,33 @@ impl DemosState {
         }
     }
 
-    /// Recomputes [`DemosState::metrics`] for `model` (call when the model's revision changes).
+    /// Recomputes [`DemosState::metrics`] for `model` at once.
     pub fn refresh_metrics(&mut self, model: &dyn Dynamics) {
         self.metrics = self.loaded.as_ref().and_then(|d| demo_metrics(d, model).ok());
+        self.metrics_job = None;
+    }
+
+    /// Works for about `budget_ms` on the metrics of `model` at `revision` (a new revision restarts
+    /// the work; the last finished metrics stay shown meanwhile). Returns true while metrics for
+    /// `revision` are still being computed. Nothing happens while feeding or without demonstrations.
+    pub fn metrics_frame(&mut self, model: &dyn Dynamics, revision: u64, budget_ms: f64) -> bool {
+        let Some(demos) = self.loaded.as_ref().filter(|_| self.feeder.is_none()) else { return false };
+        let job = match &mut self.metrics_job {
+            Some(job) if job.revision() == revision => job,
+            _ => self.metrics_job.insert(MetricsJob::new(revision)),
+        };
+        match job.step(demos, model, budget_ms) {
+            Ok(None) => return true,
+            Ok(Some(m)) => self.metrics = Some(m),
+            Err(_) => self.metrics = None,
+        }
+        // Done for this revision: the finished job stays, so the same revision is not redone.
+        false
+    }
+
+    /// True while the metrics shown are those of an earlier model.
+    pub fn metrics_updating(&self) -> bool {
+        self.metrics_job.as_ref().is_some_and(|j| !j.is_done())
     }
 }
 
@@ -381,7 +402,7 @@ pub(crate) mod tests {
         assert_eq!(total, 40);
         let mut frames = 0;
         loop {
-            let p = feeder.step(&mut s, 3).unwrap();
+            let p = feeder.step(&mut s, 3, f64::INFINITY).unwrap();
             frames += 1;
             assert!(p.offered <= 3 * frames);
             if p.done {
@@ -390,9 +411,41 @@ pub(crate) mod tests {
         }
         assert!(frames >= total / 3);
         assert_eq!(s.counts().collected, total);
+        assert_eq!(s.history_depth().0, d.demos().len(), "one stroke per demonstration");
+        assert_eq!(s.active_stroke_number(), None, "the last stroke is closed");
+        // Streamed in chunks, the model is the one of each demonstration offered whole.
+        let mut whole = session();
+        for pairs in d.training_pairs(5) {
+            whole.add_pairs(pairs).unwrap();
+        }
+        assert_eq!(whole.to_json(), s.to_json());
+        assert_eq!(whole.model().gp().weights(), s.model().gp().weights());
         let after = demo_metrics(&d, s.model()).unwrap();
         assert!(after.vrmse < 0.8 * before.vrmse, "{before:?} -> {after:?}");
         assert!(after.edot < before.edot, "{before:?} -> {after:?}");
+    }
+
+    #[test]
+    fn the_feeder_waits_for_another_stroke_and_resumes_after_an_interruption() {
+        let d = LoadedDemos::from_bytes("arcs.csv", synthetic_csv().as_bytes()).unwrap();
+        let mut s = session();
+        let mut feeder = Feeder::new(&d, 5);
+        assert_eq!(feeder.step(&mut s, 2, f64::INFINITY).unwrap().offered, 2);
+        // Something ends the feeder's stroke (an undo would): the demonstration goes on in a new one.
+        s.end_stroke();
+        assert_eq!(s.history_depth().0, 1);
+        assert_eq!(feeder.step(&mut s, 2, f64::INFINITY).unwrap().offered, 4);
+        s.end_stroke();
+        // The user draws: the feeder waits until the pen stroke ends.
+        s.begin_stroke().unwrap();
+        let pen = s.active_stroke_number();
+        assert_eq!(feeder.step(&mut s, 2, f64::INFINITY).unwrap().offered, 4);
+        assert_eq!(s.active_stroke_number(), pen);
+        s.end_stroke();
+        assert_eq!(feeder.step(&mut s, 2, f64::INFINITY).unwrap().offered, 6);
+        // A zero budget still offers one pair per step.
+        assert_eq!(feeder.step(&mut s, 50, 0.0).unwrap().offered, 7);
+        assert_eq!(s.counts().collected, 7);
     }
 
     #[test]

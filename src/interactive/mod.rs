@@ -4,6 +4,8 @@
 //! The egui side (`crate::app`, feature `app`) draws these and handles input.
 
 pub mod bench;
+pub mod bench_script;
+pub mod demo_metrics;
 pub mod demos;
 pub mod examples;
 pub mod exit_after;

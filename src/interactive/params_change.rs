@@ -20,7 +20,7 @@ pub const LIVE_MIN_POINTS: usize = 300;
 pub const PREVIEW_POINTS: usize = 256;
 /// CPU per frame given to the exact refactor (not in a frame that started a change: while the slider
 /// moves, each frame's change replaces the last, so refactoring then would be wasted).
-pub const FRAME_BUDGET_MS: f64 = 20.0;
+pub const FRAME_BUDGET_MS: f64 = 28.0;
 /// First guess of the refactor's speed (multiply-adds per millisecond) before it is measured: a
 /// tenth of what the native build does here (3.4e6), below the browser's, so the first frame cannot
 /// overrun its budget by much; later frames use the measured rate.

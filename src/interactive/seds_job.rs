@@ -1,16 +1,25 @@
-//! SEDS training spread across frames: EM at start, then a bounded number of L-BFGS iterations per
-//! [`SedsJob::step`]. Cancel by dropping the job. Also turns drawn strokes into a SEDS training set
+//! SEDS training spread across frames: a bounded number of EM iterations per [`SedsJob::step`] (for a
+//! fixed K; a BIC choice of K fits its mixtures at start), then a bounded number of L-BFGS iterations
+//! per step. Cancel by dropping the job. Also turns drawn strokes into a SEDS training set
 //! ("demonstrate mode": the user draws, SEDS becomes the original dynamics).
 
 use super::demos::LoadedDemos;
 use crate::demonstration::TrainingPair;
 use crate::dynamics::BaseDynamics;
 use crate::error::{Error, Result};
-use crate::seds::{SedsParams, SedsTrainer, TrainingSet};
+use crate::seds::{CheckedSedsParams, EmRun, SedsParams, SedsTrainer, TrainingSet};
+
+/// EM iterations per step (about 0.3 ms each natively for 700 LASA pairs at K = 5).
+const EM_ITERATIONS_PER_STEP: usize = 8;
 
 /// Where a job stands after a step.
 #[derive(Debug, Clone, PartialEq)]
 pub enum JobState {
+    /// Still fitting the initial mixture.
+    Mixture {
+        /// EM iterations so far.
+        em_iteration: usize,
+    },
     /// Still optimising.
     Running {
         /// L-BFGS iterations so far.
@@ -27,14 +36,30 @@ pub enum JobState {
 /// A SEDS fit in progress. See the module docs.
 #[derive(Debug)]
 pub struct SedsJob {
-    trainer: SedsTrainer,
+    stage: Stage,
+}
+
+#[derive(Debug)]
+enum Stage {
+    /// EM over the joint data, then the trainer is built from it.
+    Mixture {
+        em: Box<EmRun>,
+        data: Box<TrainingSet>,
+        params: CheckedSedsParams,
+    },
+    Optimise(Box<SedsTrainer>),
 }
 
 impl SedsJob {
-    /// Validates `params` and runs EM on `data` (this call costs the EM fit, O(n K D^2) per EM
-    /// iteration). Errors: invalid params, too few pairs for K, degenerate mixtures.
+    /// Validates `params` and seeds EM on `data` (k-means; with a BIC choice of K this call runs
+    /// every EM fit). Errors: invalid params, too few pairs for K, degenerate mixtures.
     pub fn start(data: &TrainingSet, params: &SedsParams) -> Result<Self> {
-        Ok(Self { trainer: SedsTrainer::new(data, &params.check()?)? })
+        let params = params.check()?;
+        let stage = match SedsTrainer::start_em(data, &params)? {
+            Some(em) => Stage::Mixture { em: Box::new(em), data: Box::new(data.clone()), params },
+            None => Stage::Optimise(Box::new(SedsTrainer::new(data, &params)?)),
+        };
+        Ok(Self { stage })
     }
 
     /// [`SedsJob::start`] on every `subsample`-th sample of loaded demonstrations (world units),
@@ -49,15 +74,32 @@ impl SedsJob {
         Self::start(&strokes_to_training_set(&pairs, &attractor)?, params)
     }
 
-    /// Runs up to `budget_iterations` (at least 1) iterations. Cost per iteration: a few objective
-    /// evaluations, O(n K D^2) each.
+    /// Runs [`EM_ITERATIONS_PER_STEP`] EM iterations while the mixture is fitted (O(n K D^2) each),
+    /// then up to `budget_iterations` (at least 1) L-BFGS iterations per call (a few objective
+    /// evaluations, O(n K D^2) each).
     pub fn step(&mut self, budget_iterations: u64) -> JobState {
-        let p = self.trainer.step(budget_iterations.max(1));
+        let trainer = match &mut self.stage {
+            Stage::Mixture { em, data, params } => {
+                match em.step(EM_ITERATIONS_PER_STEP) {
+                    Ok(false) => return JobState::Mixture { em_iteration: em.iterations() },
+                    Ok(true) => {}
+                    Err(e) => return JobState::Failed(e.to_string()),
+                }
+                let fit = em.as_ref().clone().into_fit();
+                match SedsTrainer::from_fit(data, params, &fit) {
+                    Ok(trainer) => self.stage = Stage::Optimise(Box::new(trainer)),
+                    Err(e) => return JobState::Failed(e.to_string()),
+                }
+                return JobState::Mixture { em_iteration: fit.log_likelihood.len() - 1 };
+            }
+            Stage::Optimise(trainer) => trainer,
+        };
+        let p = trainer.step(budget_iterations.max(1));
         if !p.loss.is_finite() {
             return JobState::Failed(format!("SEDS loss is not finite ({})", p.loss));
         }
         if p.done {
-            JobState::Done(BaseDynamics::Seds(self.trainer.model().clone()))
+            JobState::Done(BaseDynamics::Seds(trainer.model().clone()))
         } else {
             JobState::Running { iteration: p.iteration, loss: p.loss }
         }
@@ -104,18 +146,35 @@ mod tests {
     #[test]
     fn job_steps_to_a_stable_base() {
         let mut job = SedsJob::from_demos(&demos(), 4, [0.0, 0.0], &params()).unwrap();
-        let mut steps = 0;
+        let (mut steps, mut em_steps, mut trainer_steps) = (0, 0, 0);
         let base = loop {
             steps += 1;
             assert!(steps < 1000, "never finished");
             match job.step(5) {
-                JobState::Running { iteration, loss } => assert!(iteration > 0 && loss.is_finite()),
+                JobState::Mixture { em_iteration } => {
+                    assert!(trainer_steps == 0, "EM comes first");
+                    em_steps += 1;
+                    assert!(em_iteration > 0);
+                }
+                JobState::Running { iteration, loss } => {
+                    trainer_steps += 1;
+                    assert!(iteration > 0 && loss.is_finite());
+                }
                 JobState::Done(base) => break base,
                 JobState::Failed(e) => panic!("{e}"),
             }
         };
-        assert!(steps > 1);
+        assert!(
+            steps > 1 && em_steps > 1 && trainer_steps > 0,
+            "{em_steps} EM and {trainer_steps} L-BFGS steps"
+        );
         assert!(matches!(base, BaseDynamics::Seds(_)));
+        // The same model as training in one go (EM at start).
+        let pairs: Vec<TrainingPair> = demos().training_pairs(4).concat();
+        let data = strokes_to_training_set(&pairs, &[0.0, 0.0]).unwrap();
+        let (whole, _) = crate::seds::Seds::fit(&data, &params().check().unwrap()).unwrap();
+        let probe = [0.7, -0.4];
+        assert_eq!(base.velocity(&probe), BaseDynamics::Seds(whole).velocity(&probe));
         // Stable: the flow points towards the attractor (V = |x|^2 decreases) on a ring of probes.
         for k in 0..16 {
             let a = k as f64 * std::f64::consts::TAU / 16.0;

@@ -7,6 +7,7 @@ use std::collections::BTreeMap;
 
 use serde::Serialize;
 
+use super::bench_script::ActionReport;
 use super::frame_parts::PartsSummary;
 use super::params_change::RefactorStatus;
 use crate::convergence::VerdictCounts;
@@ -223,6 +224,8 @@ pub struct BenchReport {
     pub settle_max: Option<f32>,
     /// Slider bench: wall time from the last slider change to the exact model, ms.
     pub exact_after_ms: Option<f32>,
+    /// Job benchmarks: each action's frames and times.
+    pub actions: Vec<ActionReport>,
 }
 
 #[cfg(test)]

@@ -11,6 +11,7 @@ use std::ops::RangeInclusive;
 
 use nalgebra::{DMatrix, SymmetricEigen};
 
+use super::em::EmRun;
 use super::rng::SplitMix64;
 use crate::error::{Error, Result, ensure_finite};
 
@@ -113,7 +114,7 @@ pub struct BicSelection {
 }
 
 /// Validated view of flat data: `n` points of `dim` coordinates.
-fn check_data(data: &[f64], dim: usize, needed: usize) -> Result<usize> {
+pub(super) fn check_data(data: &[f64], dim: usize, needed: usize) -> Result<usize> {
     if dim == 0 {
         return Err(Error::TooFewPoints { what: "GMM dimension", needed: 1, got: 0 });
     }
@@ -292,29 +293,9 @@ impl Gmm {
     /// [`Error::DimensionMismatch`], [`Error::NonFinite`], [`Error::DegenerateCovariance`] (a component
     /// lost all its weight). Cost O(iterations n K dim^2 + K dim^3).
     pub fn fit(data: &[f64], dim: usize, params: &CheckedGmmParams) -> Result<GmmFit> {
-        let p = params.get();
-        let k = p.components;
-        let n = check_data(data, dim, k.max(2))?;
-        let mut rng = SplitMix64::new(p.seed);
-        let labels = kmeans_labels(data, dim, n, k, &mut rng);
-        let mut resp = vec![0.0; n * k];
-        for (i, &c) in labels.iter().enumerate() {
-            resp[i * k + c] = 1.0;
-        }
-        let mut gmm = m_step(data, dim, &resp, k, p.reg_covar)?;
-        let mut trace = vec![e_step(&gmm, data, &mut resp)];
-        let mut converged = false;
-        for _ in 0..p.max_iterations {
-            gmm = m_step(data, dim, &resp, k, p.reg_covar)?;
-            let ll = e_step(&gmm, data, &mut resp);
-            let gain = (ll - trace[trace.len() - 1]) / n as f64;
-            trace.push(ll);
-            if gain.abs() <= p.tolerance {
-                converged = true;
-                break;
-            }
-        }
-        Ok(GmmFit { gmm, log_likelihood: trace, converged })
+        let mut run = EmRun::new(data.to_vec(), dim, params)?;
+        while !run.step(usize::MAX)? {}
+        Ok(run.into_fit())
     }
 
     /// Fits every K in `range` (same seed and settings otherwise) and keeps the lowest BIC. Candidates
@@ -362,7 +343,13 @@ impl Gmm {
 }
 
 /// k-means++ seeds followed by [`LLOYD_STEPS`] Lloyd iterations; returns a label per point. O(n K dim).
-fn kmeans_labels(data: &[f64], dim: usize, n: usize, k: usize, rng: &mut SplitMix64) -> Vec<usize> {
+pub(super) fn kmeans_labels(
+    data: &[f64],
+    dim: usize,
+    n: usize,
+    k: usize,
+    rng: &mut SplitMix64,
+) -> Vec<usize> {
     let point = |i: usize| &data[i * dim..(i + 1) * dim];
     let mut centers: Vec<f64> = point(rng.below(n)).to_vec();
     let mut d2: Vec<f64> = (0..n).map(|i| dist2(point(i), &centers[..dim])).collect();
@@ -435,7 +422,7 @@ fn kmeans_labels(data: &[f64], dim: usize, n: usize, k: usize, rng: &mut SplitMi
 }
 
 /// M-step: weights `N_k / n`, weighted means, and covariances floored at `reg`. O(n K dim^2 + K dim^3).
-fn m_step(data: &[f64], dim: usize, resp: &[f64], k: usize, reg: f64) -> Result<Gmm> {
+pub(super) fn m_step(data: &[f64], dim: usize, resp: &[f64], k: usize, reg: f64) -> Result<Gmm> {
     let n = data.len() / dim;
     let mut weights = vec![0.0; k];
     let mut means = vec![0.0; k * dim];
@@ -482,7 +469,7 @@ fn m_step(data: &[f64], dim: usize, resp: &[f64], k: usize, reg: f64) -> Result<
 }
 
 /// E-step: writes responsibilities and returns the total log-likelihood. O(n K dim^2).
-fn e_step(gmm: &Gmm, data: &[f64], resp: &mut [f64]) -> f64 {
+pub(super) fn e_step(gmm: &Gmm, data: &[f64], resp: &mut [f64]) -> f64 {
     let dim = gmm.dim;
     let (mut s, mut d) = (vec![0.0; dim], vec![0.0; dim]);
     let mut ll = 0.0;

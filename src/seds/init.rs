@@ -15,12 +15,16 @@ use crate::error::{Error, Result};
 
 /// Fits the joint GMM (fixed K or by BIC). Cost: the EM fits, O(iterations n K D^2).
 pub(crate) fn fit_joint_gmm(e: &[f64], v: &[f64], dim: usize, params: &CheckedSedsParams) -> Result<GmmFit> {
-    let joint: Vec<f64> =
-        e.chunks_exact(dim).zip(v.chunks_exact(dim)).flat_map(|(a, b)| a.iter().chain(b).copied()).collect();
+    let joint = joint_data(e, v, dim);
     match params.get().components {
         ComponentCount::Fixed(_) => Gmm::fit(&joint, 2 * dim, params.em()),
         ComponentCount::Bic { min, max } => Ok(Gmm::fit_bic(&joint, 2 * dim, min..=max, params.em())?.fit),
     }
+}
+
+/// The joint points `(e_n, v_n)` in `R^{2D}`, flat. O(n D).
+pub(crate) fn joint_data(e: &[f64], v: &[f64], dim: usize) -> Vec<f64> {
+    e.chunks_exact(dim).zip(v.chunks_exact(dim)).flat_map(|(a, b)| a.iter().chain(b).copied()).collect()
 }
 
 /// Initial `theta` from the joint mixture. O(n K D^2 + K D^3).

@@ -12,6 +12,7 @@
 //! EM ([`Gmm`]); project it onto the stable parameterisation; minimise the paper's MSE objective with
 //! L-BFGS (argmin) using analytic gradients.
 
+mod em;
 mod gmm;
 mod init;
 mod layout;
@@ -21,6 +22,7 @@ mod params;
 mod rng;
 mod train;
 
+pub use em::EmRun;
 pub use gmm::{BicSelection, CheckedGmmParams, Gmm, GmmFit, GmmParams};
 pub use model::Seds;
 pub use params::{CheckedSedsParams, ComponentCount, SedsParams, TrainingSet};

@@ -5,11 +5,13 @@ use argmin::core::{IterState, Problem, Solver, State as _, TerminationStatus};
 use argmin::solver::linesearch::MoreThuenteLineSearch;
 use argmin::solver::quasinewton::LBFGS;
 
-use super::init::{fit_joint_gmm, initial_theta};
+use super::em::EmRun;
+use super::gmm::GmmFit;
+use super::init::{fit_joint_gmm, initial_theta, joint_data};
 use super::layout::Layout;
 use super::model::Seds;
 use super::objective::MseObjective;
-use super::params::{CheckedSedsParams, TrainingSet};
+use super::params::{CheckedSedsParams, ComponentCount, TrainingSet};
 use crate::error::{Error, Result};
 
 type LineSearch = MoreThuenteLineSearch<Vec<f64>, Vec<f64>, f64>;
@@ -86,11 +88,29 @@ impl SedsTrainer {
     /// (e.g. [`Error::TooFewPoints`] when K exceeds the pairs, [`Error::DegenerateCovariance`]),
     /// [`Error::NonFinite`] if the initial loss is not finite. Cost: EM plus O(n K D^2).
     pub fn new(data: &TrainingSet, params: &CheckedSedsParams) -> Result<Self> {
+        let (e, v) = data.normalised();
+        let fit = fit_joint_gmm(&e, &v, data.dim(), params)?;
+        Self::from_fit(data, params, &fit)
+    }
+
+    /// The EM part of [`SedsTrainer::new`] as a resumable run, for a fixed K (`None` when K is chosen
+    /// by BIC, which fits several mixtures: use `new`). Step it to the end, then
+    /// [`SedsTrainer::from_fit`]: the trainer equals `new`'s. Errors as `new`'s EM.
+    pub fn start_em(data: &TrainingSet, params: &CheckedSedsParams) -> Result<Option<EmRun>> {
+        if !matches!(params.get().components, ComponentCount::Fixed(_)) {
+            return Ok(None);
+        }
+        let (e, v) = data.normalised();
+        Ok(Some(EmRun::new(joint_data(&e, &v, data.dim()), 2 * data.dim(), params.em())?))
+    }
+
+    /// [`SedsTrainer::new`] after its EM fit `fit` (of the joint normalised data, as
+    /// [`SedsTrainer::start_em`] runs it). Errors as `new`'s after EM. Cost O(n K D^2).
+    pub fn from_fit(data: &TrainingSet, params: &CheckedSedsParams, fit: &GmmFit) -> Result<Self> {
         let p = params.get();
         let dim = data.dim();
         let (sx, sv) = data.scales();
         let (e, v) = data.normalised();
-        let fit = fit_joint_gmm(&e, &v, dim, params)?;
         let theta = initial_theta(&fit.gmm, &e, &v, dim, p.stability_margin)?;
         let layout = Layout { dim, k: fit.gmm.components() };
         let model = Seds::from_parameters(

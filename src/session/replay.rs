@@ -1,6 +1,6 @@
 //! Replaying a session's history a bounded number of offers at a time, so that a new base system,
-//! re-judging every sample under new settings, or undoing past a deletion never blocks an
-//! interactive caller for the whole O(sum of adds) of a replay.
+//! re-judging every sample under new settings, undoing past a deletion or redoing a long stroke never
+//! blocks an interactive caller for the whole O(sum of adds) of a replay.
 //!
 //! **Identity.** A [`Replay`] runs exactly the calls of a blocking replay, in the same order, on a
 //! fresh session of its own (`begin_stroke`, one `offer` per pair, `end_stroke` per stroke; deletions
@@ -73,6 +73,30 @@ impl Replay {
             done: 0,
             total,
         })
+    }
+
+    /// Replays `op` (with its pen samples `pen`) on top of a copy of `from`, leaving `redo` as the
+    /// finished session's redo stack: the stepped form of a redo. O(M^2) to copy the model.
+    fn on_top(from: &Session, op: Operation, pen: PenStroke, redo: Vec<(Operation, PenStroke)>) -> Self {
+        let total = if let Operation::Stroke(p) = &op { p.len().max(1) } else { 1 };
+        let mut strokes = from.strokes.clone();
+        if matches!(op, Operation::Stroke(_)) {
+            strokes.push(pen);
+        }
+        let mut fresh = from.clone();
+        fresh.redo.clear();
+        Self {
+            fresh,
+            ops: vec![op],
+            strokes,
+            redo,
+            next_op: 0,
+            next_pair: 0,
+            stroke: None,
+            stamp: from.stamp(),
+            done: 0,
+            total,
+        }
     }
 
     /// Work units done and in all (one per offered pair, per empty stroke, per deletion or clear).
@@ -189,6 +213,17 @@ impl Session {
         let (base, settings) = (self.model.base().clone(), *self.model.settings());
         let replay = Replay::new(self, base, settings, (ops, strokes), redo)?;
         Ok(UndoStart::Replay(Box::new(replay)))
+    }
+
+    /// Starts redoing the last undone operation (the stepped form of [`Session::redo`]): `None` if
+    /// there is none. Ends the active stroke. The redo stack is untouched until
+    /// [`Session::finish_replay`] installs the result, which equals [`Session::redo`]'s bit for bit.
+    /// O(M^2) to start; the replay costs the operation's offers.
+    pub fn begin_redo(&mut self) -> Option<Replay> {
+        self.end_stroke();
+        let mut redo = self.redo.clone();
+        let (op, pen) = redo.pop()?;
+        Some(Replay::on_top(self, op, pen, redo))
     }
 
     /// Installs a replay started from this session (finishing its remaining work first). Returns

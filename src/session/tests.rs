@@ -216,6 +216,29 @@ fn stepped_rejudge_and_undo_equal_the_blocking_ones() {
 }
 
 #[test]
+fn a_stepped_redo_equals_the_blocking_one_and_keeps_the_rest_of_the_redo_stack() {
+    let mut s = busy_session();
+    s.undo().unwrap(); // two undone operations: the last stroke and the one before it
+    assert_eq!(s.history_depth().1, 2);
+    let mut blocking = s.clone();
+    assert!(blocking.redo().unwrap());
+    let before = fingerprint(&s);
+    let Some(mut replay) = s.begin_redo() else { panic!("there is something to redo") };
+    let steps = step_through(&mut replay, 2);
+    assert!(steps > 3, "a stroke's redo is spread over {steps} steps");
+    assert_eq!(fingerprint(&s), before, "nothing changes until the redo is installed");
+    assert!(s.finish_replay(replay).unwrap());
+    assert_eq!(fingerprint(&s), fingerprint(&blocking));
+    assert_eq!(s.history_depth(), blocking.history_depth());
+    assert_eq!(s.strokes(), blocking.strokes(), "the redone stroke's pen samples are back");
+    // The other undone operation is still redoable, and a stale redo is refused.
+    let stale = s.begin_redo().unwrap();
+    draw(&mut s, [0.1, -0.7], 0.3, 9.0);
+    assert!(!s.finish_replay(stale).unwrap());
+    assert!(s.begin_redo().is_none(), "a new stroke empties the redo stack");
+}
+
+#[test]
 fn a_replay_of_a_session_that_changed_since_is_refused() {
     let mut s = busy_session();
     let replay = s.begin_rejudge(ModelSettings::default()).unwrap();

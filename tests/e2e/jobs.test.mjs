@@ -1,6 +1,7 @@
-// Browser end-to-end test of the long interactions at M ~ 1000 (issue 13): the scripted slider and
-// rejudge benchmarks run to completion in the release build, the exact model lands, the canvas is
-// not blank, and nothing is logged as an error. Frame times are printed, not asserted (BENCHMARKS.md).
+// Browser end-to-end test of the long interactions at M ~ 1000 (issue 13): the scripted slider,
+// rejudge, history (clear / undo / redo), feed and SEDS benchmarks run to completion in the release
+// build, each action does what it should (the rows it leaves, spread over frames), the canvas is not
+// blank, and nothing is logged as an error. Frame times are printed, not asserted (BENCHMARKS.md).
 // Run: node --test tests/e2e/
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
@@ -58,9 +59,63 @@ for (const kind of ['slider', 'rejudge']) {
     } else {
       assert.ok(s.bench.frames > 1, 'the replay was spread over frames');
     }
-    const shot = decodePng(await page.screenshot({ path: path.join(ARTIFACTS, `bench-${kind}.png`) }));
-    assert.ok(distinctColours(shot) > 20, 'the canvas shows the field');
+    await checkShot(page, kind);
     assert.deepEqual(errors, []);
     await page.close();
   });
 }
+
+/** Saves a screenshot of the finished bench and checks the canvas shows the field. */
+async function checkShot(page, kind) {
+  const shot = decodePng(await page.screenshot({ path: path.join(ARTIFACTS, `bench-${kind}.png`) }));
+  assert.ok(distinctColours(shot) > 20, 'the canvas shows the field');
+}
+
+/** Runs a job benchmark and returns its status and its actions by name (in order). */
+async function runJobBench(kind) {
+  const page = await context.newPage();
+  const errors = [];
+  page.on('console', (msg) => {
+    if (msg.type() === 'error') errors.push(msg.text());
+  });
+  page.on('pageerror', (err) => errors.push(String(err)));
+  const s = await runBench(page, server.url, { kind, timeout: 280_000 });
+  const { timeline, parts, ...summary } = s.bench;
+  console.log(`bench=${kind}: ${JSON.stringify(summary)}`);
+  assert.equal(s.bench.kind, kind);
+  assert.ok(s.bench.selected >= 1000, `M = ${s.bench.selected}`);
+  assert.equal(s.replay, null, 'no replay left running');
+  assert.equal(s.refactor.running, false);
+  assert.equal(s.last_error, null);
+  await checkShot(page, kind);
+  assert.deepEqual(errors, []);
+  await page.close();
+  return { s, actions: s.bench.actions };
+}
+
+test('?bench=history: clear, undo of the clear (a replay over frames), undo and redo of a stroke', async () => {
+  const { s, actions } = await runJobBench('history');
+  assert.deepEqual(actions.map((a) => a.action), ['clear', 'undo', 'undo', 'redo']);
+  const m0 = s.bench.selected;
+  assert.equal(actions[0].m_after, 0, 'the clear empties the GP');
+  assert.equal(actions[1].m_after, m0, 'undoing the clear brings every row back');
+  assert.ok(actions[1].busy_frames > 1, `the replay ran over ${actions[1].busy_frames} frames`);
+  assert.ok(actions[2].m_after < m0, 'the last stroke was undone');
+  assert.equal(actions[3].m_after, m0, 'its redo brings its rows back');
+  assert.equal(s.m, m0);
+});
+
+test('?bench=feed: a demonstration set opened and fed over many frames', async () => {
+  const { s, actions } = await runJobBench('feed');
+  assert.deepEqual(actions.map((a) => a.action), ['open demos', 'feed']);
+  assert.ok(actions[1].busy_frames > 20, `fed over ${actions[1].busy_frames} frames`);
+  assert.ok(actions[1].m_after > actions[0].m_after, 'the fed samples added GP rows');
+  assert.ok(s.collected >= 700, `${s.collected} samples collected`);
+});
+
+test('?bench=seds: SEDS learned from a demonstration set over frames, then the history replayed over it', async () => {
+  const { actions } = await runJobBench('seds');
+  assert.deepEqual(actions.map((a) => a.action), ['open demos', 'learn seds']);
+  assert.ok(actions[1].busy_frames > 1, `SEDS and its replay ran over ${actions[1].busy_frames} frames`);
+  assert.ok(actions[1].m_after > 0);
+});

@@ -1,4 +1,4 @@
-// Runs one of the app's scripted benchmarks (`?bench=draw`, `?bench=slider`) in a page and returns the
+// Runs one of the app's scripted benchmarks (`?bench=draw`, `slider`, `history`, ...) in a page and returns the
 // final status.
 // Shared by the e2e test and scripts/bench-web.mjs.
 
