@@ -15,7 +15,8 @@
 //! predicts it badly, `J1 = |kappa - kappa_hat| / (1 + kappa) > J1_max` or
 //! `J2 = min_k |phi - phi_hat + 2 k pi| > J2_max` ([`selection`]); adding costs O(M^2), never a refactor.
 //! Two rules make this work on real demonstrations (LASA, issue 11): samples slower than
-//! `rest_ratio |f(x)|` are *at rest* and skipped (their direction is noise and `J1` is unbounded there),
+//! `rest_ratio |f(x)|` (or than `stroke_rest_ratio` times a recorded stroke's median speed) are *at rest*
+//! and skipped (their direction is noise and `J1` is unbounded there),
 //! and each target's angle takes the representative on its neighbours' side of the seam at pi, never
 //! more than `pi + pi/3` ([`model::AngleBranch`]).
 //!

@@ -16,7 +16,7 @@ use crate::selection::{Decision, Reason, SelectionParams};
 
 mod funnel;
 mod params_job;
-pub use funnel::FunnelParams;
+pub use funnel::{DEFAULT_MAX_DEVIATION, FunnelParams};
 pub use params_job::GpParamsJob;
 
 /// Largest theta length (3-D: axis-angle + kappa).
@@ -144,6 +144,12 @@ pub struct ModelSettings {
     /// [`crate::selection`]); 0 switches the rule off. In `[0, 1)`.
     #[serde(default = "default_rest_ratio")]
     pub rest_ratio: f64,
+    /// Samples slower than `stroke_rest_ratio v` are at rest too, where `v` is the stroke's reference
+    /// speed when the caller knows it ([`GpMds::set_stroke_speed`]: a recorded demonstration's median
+    /// speed); 0 switches this part off. In `[0, 1)`. Sessions saved before it existed load with
+    /// [`DEFAULT_STROKE_REST_RATIO`].
+    #[serde(default = "default_stroke_rest_ratio")]
+    pub stroke_rest_ratio: f64,
     /// Which representative of a target's rotation enters the training set.
     #[serde(default)]
     pub branch: AngleBranch,
@@ -164,6 +170,18 @@ fn default_rest_ratio() -> f64 {
     DEFAULT_REST_RATIO
 }
 
+/// The default [`ModelSettings::stroke_rest_ratio`]: 0.4 of the stroke's median speed. A recorded
+/// demonstration's start (the pen setting off, often after a short hook the other way) is slow against
+/// the stroke but not always against the base (a SEDS base is slow there too). Chosen on all 30 LASA
+/// shapes with the funnel's deviation bound, against 0.2 (the rule before; EVALUATION.md,
+/// "Held-out: where the funnel's rows hurt"); 0.4 against the base as well cost the linear base
+/// fidelity at slow parts.
+pub const DEFAULT_STROKE_REST_RATIO: f64 = 0.4;
+
+fn default_stroke_rest_ratio() -> f64 {
+    DEFAULT_STROKE_REST_RATIO
+}
+
 impl Default for ModelSettings {
     fn default() -> Self {
         Self {
@@ -174,6 +192,7 @@ impl Default for ModelSettings {
             outliers: None,
             min_speed: 1e-6,
             rest_ratio: DEFAULT_REST_RATIO,
+            stroke_rest_ratio: DEFAULT_STROKE_REST_RATIO,
             branch: AngleBranch::LocalTargets,
             conflicts: None,
             funnel: None,
@@ -234,6 +253,13 @@ impl ModelSettings {
                 what: "rest_ratio",
                 value: self.rest_ratio,
                 allowed: "0 <= rest_ratio < 1",
+            });
+        }
+        if !(0.0..1.0).contains(&self.stroke_rest_ratio) {
+            return Err(Error::OutOfRange {
+                what: "stroke_rest_ratio",
+                value: self.stroke_rest_ratio,
+                allowed: "0 <= stroke_rest_ratio < 1",
             });
         }
         Ok(self)
@@ -370,10 +396,11 @@ impl GpMds {
 
     /// Sets the current stroke's reference speed `v` (for instance the median speed of its samples,
     /// when the whole stroke is known in advance, as for a recorded demonstration): until the next
-    /// [`GpMds::begin_stroke`], samples slower than `rest_ratio v` are at rest as well as those slower
-    /// than `rest_ratio |f(x)|`. This catches the rest at a demonstration's start where the base is slow
-    /// too (a SEDS base fitted to demonstrations that start at rest). Live strokes, whose speed is not
-    /// known ahead, leave it unset. A non-finite or non-positive `v` unsets it. O(1).
+    /// [`GpMds::begin_stroke`], samples slower than `stroke_rest_ratio v`
+    /// ([`ModelSettings::stroke_rest_ratio`]) are at rest as well as those slower than
+    /// `rest_ratio |f(x)|`. This catches the rest and the start hook at a demonstration's start where
+    /// the base is slow too (a SEDS base fitted to demonstrations that start at rest). Live strokes,
+    /// whose speed is not known ahead, leave it unset. A non-finite or non-positive `v` unsets it. O(1).
     pub fn set_stroke_speed(&mut self, v: f64) {
         self.stroke_speed = (v.is_finite() && v > 0.0).then_some(v);
     }
@@ -438,7 +465,8 @@ impl GpMds {
         if self.modulation.theta_from_pair(&f, xdot, self.settings.min_speed, &mut target[..n]).is_err() {
             return Ok(Decision::rejected(Reason::CannotCompare));
         }
-        if is_at_rest(&f, xdot, self.settings.rest_ratio, self.stroke_speed) {
+        if is_at_rest(&f, xdot, self.settings.rest_ratio, self.settings.stroke_rest_ratio, self.stroke_speed)
+        {
             return Ok(Decision::rejected(Reason::AtRest));
         }
         if self.settings.selection.direction_only {
@@ -475,7 +503,7 @@ impl GpMds {
             decision.accepted = true;
         }
         if decision.accepted {
-            decision.funnel = self.offer_funnel(x, xdot)?;
+            decision.funnel = self.offer_funnel(x, xdot, &target[..n])?;
         }
         Ok(decision)
     }
@@ -492,10 +520,11 @@ impl GpMds {
         Ok((j1, j2))
     }
 
-    /// Offers the funnel's virtual samples beside the accepted sample `(x, xdot)`
-    /// ([`ModelSettings::funnel`]); returns how many entered the GP (appended after the sample's row). O(M D) for the skip test, plus
-    /// O(M^2) per row added.
-    fn offer_funnel(&mut self, x: &[f64], xdot: &[f64]) -> Result<u8> {
+    /// Offers the funnel's virtual samples beside the accepted sample `(x, xdot)` with target `sample`
+    /// ([`ModelSettings::funnel`]); returns how many entered the GP (appended after the sample's row).
+    /// A candidate whose target is more than [`FunnelParams::max_deviation`] from `sample` is skipped.
+    /// O(M D) for the skip test, plus O(M^2) per row added.
+    fn offer_funnel(&mut self, x: &[f64], xdot: &[f64], sample: &[f64]) -> Result<u8> {
         let Some(params) = self.settings.funnel else { return Ok(0) };
         let d = params.offset * self.settings.gp.length_scale;
         let mut candidates = [funnel::Candidate { x: [0.0; 3], xdot: [0.0; 3] }; funnel::MAX_CANDIDATES];
@@ -518,6 +547,9 @@ impl GpMds {
             }
             if self.settings.selection.direction_only {
                 target[n - 1] = 0.0;
+            }
+            if self.modulation.rotation_distance(&target[..n], sample)? > params.max_deviation {
+                continue; // the base turns away across the offset: the row would spread a large rotation
             }
             let (j1, j2) = self.judge_errors(y, &mut target[..n])?;
             if self.settings.selection.judge(j1, j2).accepts() {
@@ -758,11 +790,11 @@ impl GpMds {
 }
 
 /// Whether a demonstrated velocity is too slow, relative to the base velocity there or to the
-/// stroke's reference speed, to tell a direction: `|xdot| < ratio max(|f(x)|, v_stroke)` (never with
-/// `ratio = 0`). O(D).
-fn is_at_rest(f: &[f64], xdot: &[f64], ratio: f64, stroke_speed: Option<f64>) -> bool {
+/// stroke's reference speed, to tell a direction: `|xdot| < ratio |f(x)|` or
+/// `|xdot| < stroke_ratio v_stroke` (neither with a ratio of 0 or no reference speed). O(D).
+fn is_at_rest(f: &[f64], xdot: &[f64], ratio: f64, stroke_ratio: f64, stroke_speed: Option<f64>) -> bool {
     let norm = |v: &[f64]| v.iter().map(|c| c * c).sum::<f64>().sqrt();
-    norm(xdot) < ratio * norm(f).max(stroke_speed.unwrap_or(0.0))
+    norm(xdot) < ratio * norm(f) || norm(xdot) < stroke_ratio * stroke_speed.unwrap_or(0.0)
 }
 
 impl Dynamics for GpMds {

@@ -9,7 +9,9 @@
 //! The candidate enters the GP if `J1 > J1_max` or `J2 > J2_max` (each test can be switched off).
 //!
 //! **Samples at rest.** Before either test, a sample slower than `rest_ratio |f(x)|`
-//! ([`crate::model::ModelSettings::rest_ratio`], default 0.3) is rejected as [`Reason::AtRest`] and
+//! ([`crate::model::ModelSettings::rest_ratio`], default 0.2), or, when the stroke's reference speed
+//! `v` is known ([`crate::model::GpMds::set_stroke_speed`]), slower than `stroke_rest_ratio v`
+//! ([`crate::model::ModelSettings::stroke_rest_ratio`], default 0.4), is rejected as [`Reason::AtRest`] and
 //! contributes nothing, neither angle nor speed, and `J1`, `J2` are not computed for it. Such samples
 //! are where a demonstration starts or stops (LASA's start at rest) or where the pen pauses: their
 //! direction is noise, and `1 + kappa -> 0` makes `J1` unbounded, so the seed's criterion would select

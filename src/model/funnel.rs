@@ -27,6 +27,21 @@
 //! than `angle / 2` (reported as [`crate::selection::Decision::pruned`]). The band of demonstrations then
 //! attracts as a whole (on LASA this rule raised e_dot and DTWD below the base from 29 to 30 of 30
 //! shapes and cut the rows by a quarter; EVALUATION.md, "The funnel").
+//!
+//! **A funnel row stays near its sample's modulation.** A candidate's target is its turned velocity
+//! against the base *at `y`*, the sample's against the base at `x`; they differ by `angle` plus the base's
+//! own turn from `x` to `y`. Where the base turns away from the demonstration across the offset (a SEDS
+//! fit near the demonstrations' starts, where its flow fans out or reverses), that difference can be
+//! 150 degrees or more: the row then writes a large rotation 3 mm beside the data, the GP spreads it over
+//! `l`, and paths that start beside the demonstration are turned against their own flow (on LASA's
+//! WShape, held out from SEDS, the other six reproductions met rotations of 54 to 350 degrees at their
+//! starts and timed out). So a candidate is skipped when the rotation between its target and the
+//! sample's exceeds [`FunnelParams::max_deviation`] (default 60 degrees: the funnel's 35 plus 25 of the
+//! base's own turn). On LASA's held-out protocol this took the held-out / others' DTWD from 2.58 / 6.75
+//! to 1.38 / 4.84 mm and the fair reproductions from 1353 to 1403 of 1470 (speed-learning); together
+//! with [`crate::model::ModelSettings::stroke_rest_ratio`] (without it one Leaf_2 reproduction over
+//! SEDS, direction-only, stops reaching) every target count of the main protocol is kept or raised
+//! (EVALUATION.md, "Held-out: where the funnel's rows hurt").
 
 use glam::{DVec2, DVec3};
 use serde::{Deserialize, Serialize};
@@ -41,13 +56,30 @@ pub struct FunnelParams {
     pub offset: f64,
     /// Turn of the virtual samples' velocity towards the demonstration, radians, in `(0, pi/2)`.
     pub angle: f64,
+    /// Largest rotation between a virtual sample's target and its demonstrated sample's target
+    /// (`J2`'s wrapped angle, 3-D the angle of the relative rotation), radians, in `[0, pi]`; a
+    /// candidate beyond it is skipped (see the module docs). Below `angle` it skips nearly every
+    /// candidate; `pi` switches the bound off. Sessions saved
+    /// before it existed load with [`DEFAULT_MAX_DEVIATION`].
+    #[serde(default = "default_max_deviation")]
+    pub max_deviation: f64,
+}
+
+/// The default [`FunnelParams::max_deviation`]: 60 degrees (the funnel's default 35 degrees plus 25 of
+/// the base's own turn across the offset), chosen on all 30 LASA shapes from 35 to 90 degrees
+/// (EVALUATION.md, "Held-out: where the funnel's rows hurt").
+pub const DEFAULT_MAX_DEVIATION: f64 = std::f64::consts::FRAC_PI_3;
+
+fn default_max_deviation() -> f64 {
+    DEFAULT_MAX_DEVIATION
 }
 
 impl Default for FunnelParams {
-    /// `offset = 0.3` (3 mm at LASA's l = 10 mm), `angle = 35 degrees`: chosen on all 30 LASA shapes
-    /// (EVALUATION.md, "The funnel").
+    /// `offset = 0.3` (3 mm at LASA's l = 10 mm), `angle = 35 degrees`, `max_deviation = 60 degrees`:
+    /// chosen on all 30 LASA shapes (EVALUATION.md, "The funnel" and "Held-out: where the funnel's rows
+    /// hurt").
     fn default() -> Self {
-        Self { offset: 0.3, angle: 35f64.to_radians() }
+        Self { offset: 0.3, angle: 35f64.to_radians(), max_deviation: DEFAULT_MAX_DEVIATION }
     }
 }
 
@@ -56,13 +88,21 @@ impl FunnelParams {
     pub fn check(self) -> Result<Self> {
         let offset_ok = self.offset > 0.0 && self.offset <= 2.0;
         let angle_ok = self.angle > 0.0 && self.angle < std::f64::consts::FRAC_PI_2;
-        if offset_ok && angle_ok {
+        let deviation_ok = (0.0..=std::f64::consts::PI).contains(&self.max_deviation);
+        if offset_ok && angle_ok && deviation_ok {
             Ok(self)
         } else {
             Err(Error::OutOfRange {
                 what: "funnel",
-                value: if offset_ok { self.angle } else { self.offset },
-                allowed: "offset in (0, 2] length scales, angle in (0, pi/2) radians",
+                value: if !offset_ok {
+                    self.offset
+                } else if !angle_ok {
+                    self.angle
+                } else {
+                    self.max_deviation
+                },
+                allowed: "offset in (0, 2] length scales, angle in (0, pi/2) radians, \
+                          max_deviation in [0, pi] radians",
             })
         }
     }
@@ -185,7 +225,14 @@ mod tests {
         for (offset, angle) in
             [(0.0, 0.5), (2.5, 0.5), (f64::NAN, 0.5), (0.3, 0.0), (0.3, 1.6), (0.3, f64::NAN)]
         {
-            assert!(FunnelParams { offset, angle }.check().is_err(), "{offset} {angle}");
+            let params = FunnelParams { offset, angle, ..FunnelParams::default() };
+            assert!(params.check().is_err(), "{offset} {angle}");
         }
+        for max_deviation in [-0.1, 3.2, f64::NAN] {
+            let params = FunnelParams { angle: 0.6, max_deviation, ..FunnelParams::default() };
+            assert!(params.check().is_err(), "{max_deviation}");
+        }
+        let off = FunnelParams { max_deviation: std::f64::consts::PI, ..FunnelParams::default() };
+        assert!(off.check().is_ok(), "pi switches the bound off");
     }
 }

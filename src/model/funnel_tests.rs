@@ -164,3 +164,41 @@ fn a_later_demonstration_displaces_the_funnel_rows_it_passes_through() {
     let v = model.velocity(&[-0.2, 0.5 + d]);
     assert!(v[1].abs() < 0.25 * v[0], "{v:?}");
 }
+
+/// For each funnel row, the rotation between its target and its sample's: the funnel rows of a
+/// sample follow its own row (one stroke, nothing removed).
+fn funnel_deviations(model: &GpMds) -> Vec<f64> {
+    let mut sample = None;
+    let mut out = Vec::new();
+    for i in 0..model.len() {
+        if !model.is_funnel_row(i) {
+            sample = Some(i);
+        } else if let Some(s) = sample {
+            out.push(
+                model.modulation().rotation_distance(model.gp().target(i), model.gp().target(s)).unwrap(),
+            );
+        }
+    }
+    out
+}
+
+#[test]
+fn no_funnel_row_turns_much_further_than_its_sample_where_the_base_turns_away() {
+    // A wide funnel (0.2) beside a stroke passing 0.2 above the attractor: right of x = 0 the stroke
+    // moves away from it, the base's direction turns away across the offset, and without the bound
+    // funnel rows ask for up to about 100 degrees more than their samples (60 with the bound).
+    let wide = FunnelParams { offset: 2.0, ..FunnelParams::default() };
+    let unbounded = FunnelParams { max_deviation: std::f64::consts::PI, ..wide };
+    let (free, _) = trained(with_funnel(Some(unbounded)), &[line(0.2)]);
+    let (bounded, _) = trained(with_funnel(Some(wide)), &[line(0.2)]);
+    let free_dev = funnel_deviations(&free);
+    let bounded_dev = funnel_deviations(&bounded);
+    let max = |v: &[f64]| v.iter().copied().fold(0.0, f64::max);
+    assert!(max(&free_dev) > wide.max_deviation + 0.1, "unbounded: {:.1} deg", max(&free_dev).to_degrees());
+    assert!(!bounded_dev.is_empty(), "the bound keeps the funnel where the base does not turn away");
+    assert!(
+        max(&bounded_dev) <= wide.max_deviation + 1e-9,
+        "bounded: {:.1} deg",
+        max(&bounded_dev).to_degrees()
+    );
+}

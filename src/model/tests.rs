@@ -241,3 +241,25 @@ fn a_stroke_reference_speed_marks_its_slow_samples_at_rest() {
     model.begin_stroke(); // a new stroke forgets it
     assert_ne!(model.offer(&[0.6, -0.4], &slow).unwrap().reason, Reason::AtRest);
 }
+
+#[test]
+fn the_stroke_reference_has_its_own_ratio() {
+    let x = [0.6, 0.2];
+    let settings = ModelSettings::default();
+    let f = linear().velocity(&x);
+    let slow = [0.3 * f[1], -0.3 * f[0]]; // 30 % of |f|: not at rest against the base alone
+    // A stroke three times faster: the sample is at a third of its speed, below 0.4, above 0.2.
+    let reference = 3.0 * 0.3 * norm(&f);
+    let offer = |stroke_rest_ratio: f64| {
+        let mut model = GpMds::new(linear(), ModelSettings { stroke_rest_ratio, ..settings }).unwrap();
+        model.begin_stroke();
+        model.set_stroke_speed(reference);
+        model.offer(&x, &slow).unwrap().reason
+    };
+    assert_eq!(settings.stroke_rest_ratio, DEFAULT_STROKE_REST_RATIO);
+    assert_eq!(offer(DEFAULT_STROKE_REST_RATIO), Reason::AtRest);
+    assert_ne!(offer(settings.rest_ratio), Reason::AtRest, "the base's ratio would keep it");
+    assert_ne!(offer(0.0), Reason::AtRest, "0 switches the stroke reference off");
+    assert!(ModelSettings { stroke_rest_ratio: 1.0, ..settings }.check().is_err());
+    assert!(ModelSettings { stroke_rest_ratio: f64::NAN, ..settings }.check().is_err());
+}

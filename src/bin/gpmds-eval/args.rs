@@ -25,9 +25,11 @@ usage: gpmds-eval --lasa DIR [--shape NAME]... [--base linear|seds] [--out DIR] 
   --grid N          displaced starts on an N x N grid over the enlarged bounding box (default 12; 0: none)
   --length-scale L  GP length scale in normalised units (data / 50; default 0.2)
   --rest-ratio R    samples slower than R |f(x)| are at rest and skipped (default 0.2; 0: off)
+  --stroke-rest-ratio R  and those slower than R x the demonstration's median speed (default 0.4; 0: off)
   --branch RULE     angle branch rule: local (default), prediction (before issue 11), principal
-  --funnel D,DEG    funnel: virtual samples D length scales beside each sample, turned DEG degrees
-                    towards it (default 0.3,35), or `off`
+  --funnel D,DEG[,MAXDEG]  funnel: virtual samples D length scales beside each selected sample,
+                    turned DEG degrees towards it, skipped where their target is more than MAXDEG
+                    from the sample's (default 0.3,35,60; 180: no bound), or `off`
   --no-plots        skip the PNG figures
   -h, --help        show this text";
 
@@ -92,6 +94,8 @@ pub struct Args {
     pub length_scale: Option<f64>,
     /// Rest-ratio override ([`gpmds::model::ModelSettings::rest_ratio`]).
     pub rest_ratio: Option<f64>,
+    /// Stroke rest-ratio override ([`gpmds::model::ModelSettings::stroke_rest_ratio`]).
+    pub stroke_rest_ratio: Option<f64>,
     /// Angle-branch rule override.
     pub branch: Option<gpmds::model::AngleBranch>,
     /// Funnel override: `Some(None)` switches it off.
@@ -117,8 +121,8 @@ pub struct Args {
 /// What the command line asked for.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Command {
-    /// Run the evaluation.
-    Run(Args),
+    /// Run the evaluation (boxed: the settings are much larger than the other variant).
+    Run(Box<Args>),
     /// Print the usage text.
     Help,
 }
@@ -135,6 +139,7 @@ pub fn parse(args: impl IntoIterator<Item = std::ffi::OsString>) -> Result<Comma
     let mut horizon = 3.0;
     let mut length_scale = None;
     let mut rest_ratio = None;
+    let mut stroke_rest_ratio = None;
     let mut branch = None;
     let mut funnel = None;
     let mut protocol = Protocol::Main;
@@ -182,6 +187,13 @@ pub fn parse(args: impl IntoIterator<Item = std::ffi::OsString>) -> Result<Comma
                 rest_ratio = match v.parse::<f64>() {
                     Ok(r) if (0.0..1.0).contains(&r) => Some(r),
                     _ => return Err(format!("--rest-ratio expects a number in [0, 1), got `{v}`")),
+                };
+            }
+            Long("stroke-rest-ratio") => {
+                let v = text(parser.value().map_err(|e| e.to_string())?, "--stroke-rest-ratio")?;
+                stroke_rest_ratio = match v.parse::<f64>() {
+                    Ok(r) if (0.0..1.0).contains(&r) => Some(r),
+                    _ => return Err(format!("--stroke-rest-ratio expects a number in [0, 1), got `{v}`")),
                 };
             }
             Long("branch") => {
@@ -251,7 +263,7 @@ pub fn parse(args: impl IntoIterator<Item = std::ffi::OsString>) -> Result<Comma
     if shapes.is_empty() {
         shapes = SHAPE_NAMES.iter().map(|s| (*s).to_owned()).collect();
     }
-    Ok(Command::Run(Args {
+    Ok(Command::Run(Box::new(Args {
         lasa,
         shapes,
         base,
@@ -260,6 +272,7 @@ pub fn parse(args: impl IntoIterator<Item = std::ffi::OsString>) -> Result<Comma
         horizon,
         length_scale,
         rest_ratio,
+        stroke_rest_ratio,
         branch,
         funnel,
         protocol,
@@ -270,19 +283,28 @@ pub fn parse(args: impl IntoIterator<Item = std::ffi::OsString>) -> Result<Comma
         ring_radius,
         grid,
         displaced_rk4,
-    }))
+    })))
 }
 
-/// `off`, or `OFFSET,DEGREES` checked by [`gpmds::model::FunnelParams::check`].
+/// `off`, or `OFFSET,DEGREES[,MAX_DEVIATION_DEGREES]` checked by
+/// [`gpmds::model::FunnelParams::check`] (without the third value, the default deviation bound).
 fn parse_funnel(v: &str) -> Result<Option<gpmds::model::FunnelParams>, String> {
     if v == "off" {
         return Ok(None);
     }
-    let bad = || format!("--funnel expects `off` or OFFSET,DEGREES (e.g. 0.3,35), got `{v}`");
-    let (offset, degrees) = v.split_once(',').ok_or_else(bad)?;
-    let offset = offset.trim().parse::<f64>().map_err(|_| bad())?;
-    let angle = degrees.trim().parse::<f64>().map_err(|_| bad())?.to_radians();
-    gpmds::model::FunnelParams { offset, angle }.check().map(Some).map_err(|e| format!("--funnel: {e}"))
+    let bad = || format!("--funnel expects `off` or OFFSET,DEGREES[,MAXDEG] (e.g. 0.3,35), got `{v}`");
+    let parts: Vec<f64> =
+        v.split(',').map(|p| p.trim().parse::<f64>().map_err(|_| bad())).collect::<Result<_, _>>()?;
+    let defaults = gpmds::model::FunnelParams::default();
+    let (offset, angle, max_deviation) = match parts[..] {
+        [offset, degrees] => (offset, degrees.to_radians(), defaults.max_deviation),
+        [offset, degrees, max] => (offset, degrees.to_radians(), max.to_radians()),
+        _ => return Err(bad()),
+    };
+    gpmds::model::FunnelParams { offset, angle, max_deviation }
+        .check()
+        .map(Some)
+        .map_err(|e| format!("--funnel: {e}"))
 }
 
 #[cfg(test)]
@@ -336,6 +358,15 @@ mod tests {
         let Ok(Command::Run(a)) = run(&["--lasa", "x", "--funnel", "0.5,30"]) else { panic!("should parse") };
         let f = a.funnel.flatten().map(|f| (f.offset, f.angle.to_degrees().round()));
         assert_eq!(f, Some((0.5, 30.0)));
+        let default_bound = a.funnel.flatten().map(|f| f.max_deviation);
+        assert_eq!(default_bound, Some(gpmds::model::FunnelParams::default().max_deviation));
+        let Ok(Command::Run(a)) = run(&["--lasa", "x", "--funnel", "0.3,35,180"]) else {
+            panic!("should parse")
+        };
+        let bound = a.funnel.flatten().map(|f| f.max_deviation.to_degrees().round());
+        assert_eq!(bound, Some(180.0));
+        assert!(run(&["--lasa", "x", "--funnel", "0.3,35,60,1"]).unwrap_err().contains("OFFSET,DEGREES"));
+        assert!(run(&["--lasa", "x", "--funnel", "0.3,35,200"]).unwrap_err().contains("max_deviation"));
     }
 
     #[test]

@@ -57,6 +57,9 @@ fn settings(a: &args::Args) -> Result<CheckedEvalParams, String> {
     if let Some(r) = a.rest_ratio {
         model.rest_ratio = r;
     }
+    if let Some(r) = a.stroke_rest_ratio {
+        model.stroke_rest_ratio = r;
+    }
     if let Some(b) = a.branch {
         model.branch = b;
     }
