@@ -312,7 +312,8 @@ fn loaded_demonstrations_feed_the_gp_frame_by_frame() {
 
 #[test]
 fn learn_seds_from_loaded_demonstrations_switches_the_base_across_frames() {
-    let csv = arcs_csv(3, 80, 15.0);
+    // Large enough that training outlasts a frame's 8 ms of SEDS work in an optimised test build.
+    let csv = arcs_csv(6, 600, 15.0);
     let mut h = harness();
     h.state_mut().open_bytes("arcs.csv", csv.as_bytes());
     h.run_steps(2);

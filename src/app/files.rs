@@ -197,7 +197,7 @@ impl GpmdsApp {
 
     pub(super) fn step_seds(&mut self, ctx: &egui::Context) {
         let Some(job) = self.jobs.seds.as_mut() else { return };
-        match job.step(5) {
+        match job.step_within(SEDS_BUDGET_MS) {
             JobState::Mixture { em_iteration } => {
                 self.messages.set_job(format!("SEDS: fitting the mixture (EM iteration {em_iteration})"));
                 ctx.request_repaint();
@@ -258,11 +258,14 @@ pub(super) struct SessionAction {
     cancel_seds: bool,
 }
 
-/// The job line once SEDS has replaced the original dynamics.
 /// CPU per frame given to the demonstration metrics (7000 LASA samples at M = 1000 take tens of
 /// milliseconds in the browser).
 const METRICS_BUDGET_MS: f64 = 3.0;
+/// Wall time of SEDS training per frame ([`SedsJob::step_within`]). On `?bench=seds` it took the fit
+/// from 78 frames and 5.2 s (five L-BFGS iterations a frame) to about 22 frames and 1.9 s.
+const SEDS_BUDGET_MS: f64 = 8.0;
 
+/// The job line once SEDS has replaced the original dynamics.
 pub(super) const SEDS_LEARNED: &str = "SEDS learned: the flow follows the demonstrations; draw corrections";
 
 /// Save / share the session and learn the original dynamics from the drawn strokes (SEDS).

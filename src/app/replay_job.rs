@@ -46,6 +46,9 @@ pub struct RunningReplay {
     after: After,
     /// What to draw meanwhile, if not the session's current model.
     preview: Option<GpMds>,
+    /// The replay's work is done; it is installed at the next step, so that the frame redrawing the
+    /// field for the new model does not also carry a frame's share of replay.
+    complete: bool,
 }
 
 /// What a frame's step or the overlay asks of the app.
@@ -62,7 +65,7 @@ pub enum Outcome {
 impl RunningReplay {
     /// A replay to step, and what completes it.
     pub fn new(replay: Replay, after: After) -> Self {
-        Self { replay, after, preview: None }
+        Self { replay, after, preview: None, complete: false }
     }
 
     /// Draws `preview` until the replay lands (e.g. the current corrections over a new base).
@@ -76,13 +79,18 @@ impl RunningReplay {
         self.preview.as_ref()
     }
 
-    /// Replays for about [`FRAME_BUDGET_MS`] (everything if `hurry`) and installs the result in
-    /// `session` when complete.
+    /// Replays for about [`FRAME_BUDGET_MS`] and installs the result in `session` at the step after
+    /// the one that completed it (the install redraws the whole field); with `hurry`, replays
+    /// everything left and installs at once.
     pub fn step(mut self, session: &mut Session, hurry: bool) -> (Option<Self>, Outcome) {
         let t0 = clock::now_ms();
-        loop {
+        while !self.complete {
             match self.replay.step(if hurry { usize::MAX } else { UNITS_PER_CHECK }) {
-                Ok(true) => break,
+                Ok(true) if hurry => break,
+                Ok(true) => {
+                    self.complete = true;
+                    return (Some(self), Outcome::Running);
+                }
                 Ok(false) if clock::now_ms() - t0 < FRAME_BUDGET_MS => {}
                 Ok(false) => return (Some(self), Outcome::Running),
                 Err(e) => return (None, Outcome::Finished(Err(e), self.after)),

@@ -4,6 +4,7 @@
 //! ("demonstrate mode": the user draws, SEDS becomes the original dynamics).
 
 use super::demos::LoadedDemos;
+use crate::clock;
 use crate::demonstration::TrainingPair;
 use crate::dynamics::BaseDynamics;
 use crate::error::{Error, Result};
@@ -104,6 +105,22 @@ impl SedsJob {
             JobState::Running { iteration: p.iteration, loss: p.loss }
         }
     }
+
+    /// Steps (8 EM iterations, or one L-BFGS iteration) until `budget_ms` of wall time is spent, at
+    /// least one; returns the last state. The model it ends with is the one counted steps give: L-BFGS
+    /// resumes from its state whatever the split. A call overruns the budget by at most one step; the
+    /// longest is the one that ends EM and builds the optimiser (up to about 30 ms in the browser for
+    /// 700 pairs at K = 5).
+    pub fn step_within(&mut self, budget_ms: f64) -> JobState {
+        let t0 = clock::now_ms();
+        loop {
+            let state = self.step(1);
+            let working = matches!(state, JobState::Mixture { .. } | JobState::Running { .. });
+            if !working || clock::now_ms() - t0 >= budget_ms {
+                return state;
+            }
+        }
+    }
 }
 
 /// Demonstrate mode: drawn training pairs (world units) as a SEDS training set reaching `attractor`
@@ -183,6 +200,36 @@ mod tests {
             assert!(x[0] * v[0] + x[1] * v[1] < 0.0, "{x:?} -> {v:?}");
         }
         assert_eq!(base.velocity(&[0.0, 0.0]), vec![0.0, 0.0]);
+    }
+
+    /// Runs `job` to its end with `step`, returning the base and how many calls it took.
+    fn run_to_end(
+        job: &mut SedsJob,
+        mut step: impl FnMut(&mut SedsJob) -> JobState,
+    ) -> (BaseDynamics, usize) {
+        for calls in 1..10_000 {
+            match step(job) {
+                JobState::Done(base) => return (base, calls),
+                JobState::Failed(e) => panic!("{e}"),
+                JobState::Mixture { .. } | JobState::Running { .. } => {}
+            }
+        }
+        panic!("never finished")
+    }
+
+    #[test]
+    fn a_time_budget_splits_the_work_without_changing_the_model() {
+        let start = || SedsJob::from_demos(&demos(), 4, [0.0, 0.0], &params()).unwrap();
+        let (counted, _) = run_to_end(&mut start(), |j| j.step(5));
+        let (one_each, calls_at_zero) = run_to_end(&mut start(), |j| j.step_within(0.0));
+        let (at_once, calls_unbounded) = run_to_end(&mut start(), |j| j.step_within(f64::INFINITY));
+        assert!(calls_at_zero > 10, "a zero budget runs one step per call ({calls_at_zero} calls)");
+        assert_eq!(calls_unbounded, 1, "an unbounded budget finishes in one call");
+        for probe in [[0.7, -0.4], [-1.2, 0.3], [0.1, 1.1]] {
+            let v = counted.velocity(&probe);
+            assert_eq!(one_each.velocity(&probe), v, "{probe:?}");
+            assert_eq!(at_once.velocity(&probe), v, "{probe:?}");
+        }
     }
 
     #[test]
