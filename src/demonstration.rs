@@ -177,6 +177,18 @@ pub struct TrainingPair {
     pub xdot: Vec<f64>,
 }
 
+impl TrainingPair {
+    /// Errors ([`Error::DimensionMismatch`] naming `what`) unless both vectors have length `dim`. O(1).
+    pub fn check_dim(&self, dim: usize, what: &'static str) -> Result<()> {
+        for v in [&self.x, &self.xdot] {
+            if v.len() != dim {
+                return Err(Error::DimensionMismatch { what, expected: dim, got: v.len() });
+            }
+        }
+        Ok(())
+    }
+}
+
 /// Incremental validation, dropping and resampling (steps 1–3), shared by batch and streaming.
 #[derive(Debug, Clone)]
 struct Resampler {

@@ -220,16 +220,9 @@ impl Session {
     pub fn push_pairs(&mut self, pairs: Vec<TrainingPair>) -> Result<Offered> {
         let dim = self.model.modulation().dim();
         for p in &pairs {
-            for v in [&p.x, &p.xdot] {
-                if v.len() != dim {
-                    return Err(Error::DimensionMismatch {
-                        what: "training pair",
-                        expected: dim,
-                        got: v.len(),
-                    });
-                }
-                crate::error::ensure_finite("training pair", v)?;
-            }
+            p.check_dim(dim, "training pair")?;
+            crate::error::ensure_finite("training pair", &p.x)?;
+            crate::error::ensure_finite("training pair", &p.xdot)?;
         }
         if self.active.is_none() {
             self.begin_stroke()?;

@@ -7,7 +7,7 @@ use super::demos::LoadedDemos;
 use crate::clock;
 use crate::demonstration::TrainingPair;
 use crate::dynamics::BaseDynamics;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::seds::{CheckedSedsParams, EmRun, SedsParams, SedsTrainer, TrainingSet};
 
 /// EM iterations per step (about 0.3 ms each natively for 700 LASA pairs at K = 5).
@@ -130,15 +130,7 @@ pub fn strokes_to_training_set(pairs: &[TrainingPair], attractor: &[f64]) -> Res
     let mut positions = Vec::with_capacity(pairs.len() * dim);
     let mut velocities = Vec::with_capacity(pairs.len() * dim);
     for p in pairs {
-        for v in [&p.x, &p.xdot] {
-            if v.len() != dim {
-                return Err(Error::DimensionMismatch {
-                    what: "demonstrated pair",
-                    expected: dim,
-                    got: v.len(),
-                });
-            }
-        }
+        p.check_dim(dim, "demonstrated pair")?;
         positions.extend_from_slice(&p.x);
         velocities.extend_from_slice(&p.xdot);
     }

@@ -51,6 +51,11 @@ pub enum UndoStart {
     Replay(Box<Replay>),
 }
 
+/// Work units of replaying `op` (see [`Replay::progress`]): one per offered pair, at least one.
+fn work_units(op: &Operation) -> usize {
+    if let Operation::Stroke(p) = op { p.len().max(1) } else { 1 }
+}
+
 impl Replay {
     fn new(
         from: &Session,
@@ -60,8 +65,19 @@ impl Replay {
         redo: Vec<(Operation, PenStroke)>,
     ) -> Result<Self> {
         let fresh = Session::new(base, settings, *from.demo.params())?;
-        let total = ops.iter().map(|op| if let Operation::Stroke(p) = op { p.len().max(1) } else { 1 }).sum();
-        Ok(Self {
+        Ok(Self::starting(fresh, from, ops, strokes, redo))
+    }
+
+    /// A replay of `ops` onto `fresh`, stamped with `from` (the session it will replace).
+    fn starting(
+        fresh: Session,
+        from: &Session,
+        ops: Vec<Operation>,
+        strokes: Vec<PenStroke>,
+        redo: Vec<(Operation, PenStroke)>,
+    ) -> Self {
+        let total = ops.iter().map(work_units).sum();
+        Self {
             fresh,
             ops,
             strokes,
@@ -72,31 +88,19 @@ impl Replay {
             stamp: from.stamp(),
             done: 0,
             total,
-        })
+        }
     }
 
     /// Replays `op` (with its pen samples `pen`) on top of a copy of `from`, leaving `redo` as the
     /// finished session's redo stack: the stepped form of a redo. O(M^2) to copy the model.
     fn on_top(from: &Session, op: Operation, pen: PenStroke, redo: Vec<(Operation, PenStroke)>) -> Self {
-        let total = if let Operation::Stroke(p) = &op { p.len().max(1) } else { 1 };
         let mut strokes = from.strokes.clone();
         if matches!(op, Operation::Stroke(_)) {
             strokes.push(pen);
         }
         let mut fresh = from.clone();
         fresh.redo.clear();
-        Self {
-            fresh,
-            ops: vec![op],
-            strokes,
-            redo,
-            next_op: 0,
-            next_pair: 0,
-            stroke: None,
-            stamp: from.stamp(),
-            done: 0,
-            total,
-        }
+        Self::starting(fresh, from, vec![op], strokes, redo)
     }
 
     /// Work units done and in all (one per offered pair, per empty stroke, per deletion or clear).

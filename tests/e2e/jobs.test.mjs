@@ -38,30 +38,14 @@ after(async () => {
 
 for (const kind of ['slider', 'rejudge']) {
   test(`?bench=${kind} at M ~ 1000 completes with the exact model in place and no errors`, async () => {
-    const page = await context.newPage();
-    const errors = [];
-    page.on('console', (msg) => {
-      if (msg.type() === 'error') errors.push(msg.text());
-    });
-    page.on('pageerror', (err) => errors.push(String(err)));
-    const s = await runBench(page, server.url, { kind, timeout: 240_000 });
-    const { timeline, parts, ...summary } = s.bench;
-    console.log(`bench=${kind}: ${JSON.stringify(summary)}`);
-    assert.equal(s.bench.kind, kind);
-    assert.ok(s.bench.selected >= 1000, `M = ${s.bench.selected}`);
+    const { s } = await runCheckedBench(kind, 240_000);
     assert.ok(s.bench.exact_after_ms > 0, 'the exact model landed');
-    assert.equal(s.refactor.running, false);
-    assert.equal(s.replay, null);
-    assert.equal(s.last_error, null);
     if (kind === 'slider') {
       assert.equal(s.bench.frames, 90, 'one slider change per frame');
       assert.ok(s.refactor.last_ms > 0);
     } else {
       assert.ok(s.bench.frames > 1, 'the replay was spread over frames');
     }
-    await checkShot(page, kind);
-    assert.deepEqual(errors, []);
-    await page.close();
   });
 }
 
@@ -71,15 +55,18 @@ async function checkShot(page, kind) {
   assert.ok(distinctColours(shot) > 20, 'the canvas shows the field');
 }
 
-/** Runs a job benchmark and returns its status and its actions by name (in order). */
-async function runJobBench(kind) {
+/**
+ * Runs a benchmark at M ~ 1000, checks it ended idle (no replay or refactor running), without errors
+ * and with the field on screen, and returns its status and its actions (in order).
+ */
+async function runCheckedBench(kind, timeout = 280_000) {
   const page = await context.newPage();
   const errors = [];
   page.on('console', (msg) => {
     if (msg.type() === 'error') errors.push(msg.text());
   });
   page.on('pageerror', (err) => errors.push(String(err)));
-  const s = await runBench(page, server.url, { kind, timeout: 280_000 });
+  const s = await runBench(page, server.url, { kind, timeout });
   const { timeline, parts, ...summary } = s.bench;
   console.log(`bench=${kind}: ${JSON.stringify(summary)}`);
   assert.equal(s.bench.kind, kind);
@@ -94,7 +81,7 @@ async function runJobBench(kind) {
 }
 
 test('?bench=history: clear, undo of the clear (a replay over frames), undo and redo of a stroke', async () => {
-  const { s, actions } = await runJobBench('history');
+  const { s, actions } = await runCheckedBench('history');
   assert.deepEqual(actions.map((a) => a.action), ['clear', 'undo', 'undo', 'redo']);
   const m0 = s.bench.selected;
   assert.equal(actions[0].m_after, 0, 'the clear empties the GP');
@@ -106,7 +93,7 @@ test('?bench=history: clear, undo of the clear (a replay over frames), undo and 
 });
 
 test('?bench=feed: a demonstration set opened and fed over many frames', async () => {
-  const { s, actions } = await runJobBench('feed');
+  const { s, actions } = await runCheckedBench('feed');
   assert.deepEqual(actions.map((a) => a.action), ['open demos', 'feed']);
   assert.ok(actions[1].busy_frames > 20, `fed over ${actions[1].busy_frames} frames`);
   assert.ok(actions[1].m_after > actions[0].m_after, 'the fed samples added GP rows');
@@ -114,7 +101,7 @@ test('?bench=feed: a demonstration set opened and fed over many frames', async (
 });
 
 test('?bench=seds: SEDS learned from a demonstration set over frames, then the history replayed over it', async () => {
-  const { actions } = await runJobBench('seds');
+  const { actions } = await runCheckedBench('seds');
   assert.deepEqual(actions.map((a) => a.action), ['open demos', 'learn seds']);
   assert.ok(actions[1].busy_frames > 1, `SEDS and its replay ran over ${actions[1].busy_frames} frames`);
   assert.ok(actions[1].m_after > 0);
