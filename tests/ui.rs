@@ -333,6 +333,18 @@ fn learn_seds_from_loaded_demonstrations_switches_the_base_across_frames() {
     // The learned flow follows the demonstrations: at the arcs' start it points towards +x.
     let v = h.state().model().base().velocity(&[-0.8, 0.1]);
     assert!(v[0] > 0.0, "{v:?}");
+    // The panel says the base is learned; picking the family the sliders still show brings it back.
+    h.run_steps(2);
+    assert!(h.query_by_label("SEDS, K = 5: pick a family to replace it").is_some(), "no SEDS line");
+    h.get_by_label("family").click();
+    h.run_steps(2);
+    h.get_by_label("linear").click();
+    h.run_steps(3);
+    assert!(
+        matches!(h.state().model().base(), gpmds::dynamics::BaseDynamics::Linear(_)),
+        "SEDS not replaced"
+    );
+    assert!(h.query_by_label("SEDS, K = 5: pick a family to replace it").is_none());
 }
 
 #[test]

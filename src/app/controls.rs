@@ -135,17 +135,29 @@ pub struct PanelInfo<'a> {
     pub fit: Option<FitProgress>,
     /// Prefix of the names under which the panel's controls are recorded (`""` or `"drawer."`).
     pub prefix: &'static str,
+    /// Components K of the SEDS model that is the original dynamics, if one is (learned, not set by
+    /// the family and sliders).
+    pub learned_base: Option<usize>,
 }
 
 /// The original-dynamics section: family, rate and swirl (eigenvalues `-rate (1 +- i tan swirl)`, so
-/// every choice the sliders allow is stable).
-pub fn base_section(ui: &mut Ui, base: &mut BaseSettings) -> bool {
+/// every choice the sliders allow is stable). While a learned SEDS model (`learned`: its K) is the
+/// original dynamics, the family reads "SEDS (learned)", the sliders are hidden (they do not describe
+/// it), and picking any family, the one the sliders last had included, replaces it. Returns whether
+/// the base should change.
+pub fn base_section(ui: &mut Ui, base: &mut BaseSettings, learned: Option<usize>) -> bool {
     let before = *base;
-    egui::ComboBox::from_label("family").selected_text(base.kind.label()).show_ui(ui, |ui| {
+    let shown = if learned.is_some() { "SEDS (learned)" } else { base.kind.label() };
+    let mut picked = false;
+    egui::ComboBox::from_label("family").selected_text(shown).show_ui(ui, |ui| {
         for kind in std::iter::once(BaseKind::Linear).chain(Preset::ALL.map(BaseKind::Preset)) {
-            ui.selectable_value(&mut base.kind, kind, kind.label());
+            picked |= ui.selectable_value(&mut base.kind, kind, kind.label()).clicked();
         }
     });
+    if let Some(k) = learned {
+        ui.label(RichText::new(format!("SEDS, K = {k}: pick a family to replace it")).weak());
+        return picked;
+    }
     if base.kind == BaseKind::Linear {
         ui.add(egui::Slider::new(&mut base.rate, 0.1..=5.0).logarithmic(true).text("rate (1/s)"));
         ui.add(egui::Slider::new(&mut base.swirl_deg, -80.0..=80.0).text("swirl (deg)"));
@@ -313,7 +325,7 @@ pub fn panel(ui: &mut Ui, controls: &mut Controls, info: PanelInfo<'_>, rects: &
     actions_section(ui, controls, info.history, &mut changes, (rects, info.prefix));
     ui.separator();
     egui::CollapsingHeader::new("Original dynamics").default_open(true).show(ui, |ui| {
-        changes.base = base_section(ui, &mut controls.base);
+        changes.base = base_section(ui, &mut controls.base, info.learned_base);
     });
     egui::CollapsingHeader::new("Display").default_open(true).show(ui, |ui| {
         changes.display = display_section(ui, &mut controls.display);

@@ -26,6 +26,7 @@ impl GpmdsApp {
             examples: &examples::NAMES,
             fit: self.jobs.fit_progress,
             prefix: "",
+            learned_base: self.learned_base(),
         };
         let ctx = ui.ctx().clone();
         self.poll_picture(&ctx);

@@ -5,7 +5,8 @@ use super::*;
 
 impl GpmdsApp {
     pub(super) fn apply(&mut self, changes: Changes) {
-        if changes.base && self.controls.base != self.doc.applied_base {
+        // Over a learned base the sliders' settings may equal the last applied ones: any pick applies.
+        if changes.base && (self.controls.base != self.doc.applied_base || self.learned_base().is_some()) {
             self.apply_base();
         }
         if changes.model || changes.reselect {
@@ -65,6 +66,14 @@ impl GpmdsApp {
                 self.messages.fail(AppError::from(e).context("original dynamics not changed"));
                 self.controls.base = self.doc.applied_base;
             }
+        }
+    }
+
+    /// Components K of the session's original dynamics when it is a learned SEDS model.
+    pub(super) fn learned_base(&self) -> Option<usize> {
+        match self.doc.session.model().base() {
+            BaseDynamics::Seds(seds) => Some(seds.components()),
+            _ => None,
         }
     }
 
