@@ -6,7 +6,8 @@ mod test_fields;
 use gpmds::Error;
 use gpmds::dynamics::{Dynamics, LinearDynamics, Preset, PresetDynamics};
 use gpmds::field::{
-    SpacingParams, Streamline, StreamlineParams, evenly_spaced_streamlines, sample_grid, trace_streamline,
+    SpacingParams, Streamline, StreamlineBuild, StreamlineParams, evenly_spaced_streamlines, sample_grid,
+    trace_streamline,
 };
 use gpmds::geometry::Rect;
 
@@ -151,6 +152,37 @@ fn evenly_spaced_streamlines_around_a_limit_cycle_and_with_seeds() {
     let params = SpacingParams { seeds: vec![seed], ..SpacingParams::default() }.check().unwrap();
     let lines = evenly_spaced_streamlines(&sys, &square(), 0.2, &params).unwrap();
     assert!(lines[0].points.contains(&seed));
+}
+
+#[test]
+fn a_build_spread_over_calls_gives_the_blocking_lines_bit_for_bit() {
+    let hopf = test_fields::Hopf { c: [0.0, 0.0] };
+    let bend = PresetDynamics::new(Preset::Bend, [0.0, 0.5]).unwrap();
+    let linear = LinearDynamics::planar(1.0, 0.6, [0.1, -0.05]).unwrap();
+    let fields: [&dyn Dynamics; 3] = [&hopf, &bend, &linear];
+    let seeded = SpacingParams { seeds: vec![[1.0, 1.0], [-1.5, 0.2]], ..SpacingParams::default() };
+    for (sys, params) in fields.into_iter().zip([SpacingParams::default(), seeded.clone(), seeded]) {
+        let params = params.check().unwrap();
+        let blocking = evenly_spaced_streamlines(sys, &square(), 0.15, &params).unwrap();
+        for every in [1usize, 7, 500] {
+            let mut build = StreamlineBuild::new(sys, &square(), 0.15, &params).unwrap();
+            let (mut calls, mut units) = (0, 0usize);
+            while !build.step(sys, || {
+                units += 1;
+                units % every != 0
+            }) {
+                calls += 1;
+                assert!(!build.is_done());
+                assert!(build.lines().len() <= blocking.len());
+                assert!(calls < 1_000_000, "never finished");
+            }
+            assert!(build.is_done());
+            if every < 500 {
+                assert!(calls > 10, "stopping every {every} units should take many calls, took {calls}");
+            }
+            assert_eq!(build.into_lines(), blocking, "stopping every {every} units");
+        }
+    }
 }
 
 #[test]

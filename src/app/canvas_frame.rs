@@ -104,10 +104,9 @@ impl GpmdsApp {
         for layer in [&mut Flow as &mut dyn Layer, &mut Demos] {
             layer.paint(&cx);
         }
-        if rebuilt {
-            parts.grid = data.grid_ms as f32;
-            parts.lines = (data.build_ms - data.grid_ms) as f32;
-        }
+        let work = cache.work();
+        parts.grid = work.grid_ms as f32;
+        parts.lines = work.lines_ms as f32;
         parts.shapes = lap.split();
         particles.paint(&cx);
         parts.particles = lap.split();
@@ -160,18 +159,21 @@ impl GpmdsApp {
         self.probe.parts.shapes += lap.split();
         let base = self.doc.session.model().base();
         let field = self.layers.cache.current().map(|d| d.field(base));
+        // A frame that rebuilt the field has had its share of work: the convergence pass (restarted
+        // by the rebuild) goes on in the next one.
         let converging = display.convergence
-            && field.is_some_and(|field| {
-                self.layers.convergence.frame(
-                    stamp,
-                    &field,
-                    self.doc.session.model().base(),
-                    visible,
-                    self.canvas.view.scale,
-                    self.doc.session.model().settings().guards.blend_inner,
-                    self.doc.session.stroke_active(),
-                )
-            });
+            && (rebuilt && !self.doc.session.stroke_active()
+                || field.is_some_and(|field| {
+                    self.layers.convergence.frame(
+                        stamp,
+                        &field,
+                        self.doc.session.model().base(),
+                        visible,
+                        self.canvas.view.scale,
+                        self.doc.session.model().settings().guards.blend_inner,
+                        self.doc.session.stroke_active(),
+                    )
+                }));
         self.probe.parts.convergence = lap.split();
         if moving
             || converging
@@ -180,6 +182,7 @@ impl GpmdsApp {
             || self.jobs.fit.is_some()
             || self.jobs.live_params.is_running()
             || self.jobs.replay.is_some()
+            || self.layers.cache.tracing()
         {
             ui.ctx().request_repaint();
         }

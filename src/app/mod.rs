@@ -51,7 +51,7 @@ use crate::clock;
 use crate::geometry;
 use crate::interactive::bench_script::Action;
 use crate::interactive::{bench, examples, exit_after, frame_parts, params_change, seds_job, status};
-use crate::render::FieldKey;
+use crate::render::{FieldKey, RenderCache};
 use bench::{Bench, BenchKind, BenchStep};
 use canvas::{Sample, screen_of};
 use controls::{Changes, Controls, FitProgress, Mode, ModelSliders, PanelInfo, app_model_settings};
@@ -63,7 +63,7 @@ use layer::{Layer, PaintCx};
 use legend::Attractor;
 pub use messages::{AppError, Messages};
 use params_change::Step as ParamsStep;
-use parts::{CanvasView, Document, Io, Jobs, Layers, Layout, Probe, RunningFit};
+use parts::{CanvasView, Document, Io, Jobs, LINE_BUDGET_MS, Layers, Layout, Probe, RunningFit};
 use replay_job::{After, Outcome, RunningReplay};
 use status::{StatusReport, WidgetRects};
 use streamlines::{BaseFlow, Flow};
@@ -144,7 +144,7 @@ impl GpmdsApp {
             doc,
             canvas: CanvasView { needs_fit: true, ..CanvasView::default() },
             layout: Layout::default(),
-            layers: Layers::default(),
+            layers: Layers { cache: RenderCache::with_line_budget_ms(LINE_BUDGET_MS), ..Layers::default() },
             jobs: Jobs::default(),
             probe: Probe::default(),
             io: Io::default(),

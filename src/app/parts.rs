@@ -71,6 +71,11 @@ pub struct Layout {
     pub widgets: WidgetRects,
 }
 
+/// Wall time a frame gives to tracing streamlines (ms). Over a learned SEDS base the whole view's lines
+/// take 30-50 ms in the browser; with this budget they are traced over a few frames, the previous
+/// lines staying on screen (over the linear and preset bases they fit in one frame as before).
+pub const LINE_BUDGET_MS: f64 = 8.0;
+
 /// What the paint layers keep between frames.
 #[derive(Default)]
 pub struct Layers {

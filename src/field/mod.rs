@@ -115,7 +115,7 @@ pub fn trace_streamline<D: Dynamics + ?Sized>(
 ) -> Result<Streamline> {
     check_planar(field)?;
     ensure_finite("streamline seed", &seed)?;
-    let tracer = Tracer { field, rect, params: params.0 };
+    let tracer = Tracer { field, rect: *rect, params: params.0 };
     let mut accept = |_: [f64; 2], _: f64| true;
     Ok(tracer.trace(seed, &mut accept).unwrap_or_default())
 }
@@ -231,18 +231,83 @@ pub fn evenly_spaced_streamlines<D: Dynamics + ?Sized>(
     d_sep: f64,
     params: &ValidSpacingParams,
 ) -> Result<Vec<Streamline>> {
-    let mut state = Spacing::new(field, rect, d_sep, params)?;
-    let p = &params.0;
-    let centre = [rect.center()];
-    let seeds: &[[f64; 2]] = if p.seeds.is_empty() { &centre } else { &p.seeds };
-    for &seed in seeds {
-        state.try_seed(seed);
-        state.drain_queue();
+    let mut build = StreamlineBuild::new(field, rect, d_sep, params)?;
+    build.step(field, || true);
+    Ok(build.into_lines())
+}
+
+/// [`evenly_spaced_streamlines`] spread over calls: each [`StreamlineBuild::step`] does the next
+/// seeds until its `more` callback says stop, and the build resumes exactly where it stopped, so the
+/// lines at the end equal the blocking call's bit for bit however the work was split. For an app that
+/// keeps the previous lines on screen while a slow field (a learned base) is traced over frames.
+///
+/// Every `step` must be given the field `new` was given (or one equal to it): the state is that of
+/// the algorithm on that field. Cost: the blocking call's, in pieces; `more` is asked after every
+/// seed candidate taken from a line (two per point) and after every line grown from a cell centre.
+#[derive(Debug, Clone)]
+pub struct StreamlineBuild {
+    state: SpacingState,
+    rect: Rect,
+    params: StreamlineParams,
+    seeds: Vec<[f64; 2]>,
+}
+
+impl StreamlineBuild {
+    /// An empty build over `rect` at separation `d_sep` for `field`. Errors as
+    /// [`evenly_spaced_streamlines`]. O(area / d_sep^2) for the empty cell grid.
+    pub fn new<D: Dynamics + ?Sized>(
+        field: &D,
+        rect: &Rect,
+        d_sep: f64,
+        params: &ValidSpacingParams,
+    ) -> Result<Self> {
+        let spacing = Spacing::new(field, rect, d_sep, params)?;
+        let seeds = if params.0.seeds.is_empty() { vec![rect.center()] } else { params.0.seeds.clone() };
+        Ok(Self { params: spacing.tracer.params, rect: *rect, state: spacing.s, seeds })
     }
-    for cell in 0..state.ncx * state.ncy {
-        state.try_cell_centre(cell);
+
+    /// Continues the build on `field` until it is finished (returns true) or `more()` returns false
+    /// (returns false; call again to go on). A field that is not planar finishes it as it stands.
+    pub fn step<D: Dynamics + ?Sized>(&mut self, field: &D, mut more: impl FnMut() -> bool) -> bool {
+        if check_planar(field).is_err() {
+            self.state.stage = Stage::Done;
+            return true;
+        }
+        let tracer = Tracer { field, rect: self.rect, params: self.params };
+        let mut spacing = Spacing { tracer, s: std::mem::take(&mut self.state) };
+        let done = spacing.run(&self.seeds, &mut more);
+        self.state = spacing.s;
+        done
     }
-    Ok(state.lines)
+
+    /// Whether the build is finished.
+    pub fn is_done(&self) -> bool {
+        self.state.stage == Stage::Done && self.state.current.is_none() && self.state.queue.is_empty()
+    }
+
+    /// The lines so far (all of them once finished).
+    pub fn lines(&self) -> &[Streamline] {
+        &self.state.lines
+    }
+
+    /// The lines, consuming the build.
+    pub fn into_lines(self) -> Vec<Streamline> {
+        self.state.lines
+    }
+}
+
+/// Where a build stands between the seeds of [`evenly_spaced_streamlines`]: the given seeds in order,
+/// then the cell centres (row-major), each followed by draining the queue.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+enum Stage {
+    /// Nothing done yet.
+    #[default]
+    Start,
+    /// The next given seed to try.
+    Seeds(usize),
+    /// The next cell centre to try.
+    Cells(usize),
+    Done,
 }
 
 /// One binned point of an accepted (or growing) line.
@@ -256,7 +321,7 @@ struct Entry {
 
 /// Binned entries: one singly linked list per cell, threaded through flat vectors (no allocation per
 /// cell). Push O(1) amortised; `truncate` drops the latest entries, O(dropped).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 struct Bins {
     /// Latest entry of each cell, [`Bins::NONE`] if empty.
     head: Vec<u32>,
@@ -313,6 +378,12 @@ impl Bins {
 
 struct Spacing<'a, D: ?Sized> {
     tracer: Tracer<'a, D>,
+    s: SpacingState,
+}
+
+/// Everything of a [`Spacing`] but the field it traces, so a build can be kept between calls.
+#[derive(Debug, Clone, Default)]
+struct SpacingState {
     d_sep: f64,
     d_test: f64,
     min_length: f64,
@@ -323,6 +394,9 @@ struct Spacing<'a, D: ?Sized> {
     lines: Vec<Streamline>,
     total_points: usize,
     queue: VecDeque<usize>,
+    /// The queued line being seeded from and its next point (a drain stopped midway).
+    current: Option<(usize, usize)>,
+    stage: Stage,
     /// Lines `0..seed_limited` seed only from points in cells flagged here (see `respace`); empty: all.
     seed_cells: Vec<bool>,
     seed_limited: usize,
@@ -330,7 +404,7 @@ struct Spacing<'a, D: ?Sized> {
 
 impl<'a, D: Dynamics + ?Sized> Spacing<'a, D> {
     /// Empty state for `rect` at separation `d_sep`. Errors as [`evenly_spaced_streamlines`].
-    fn new(field: &'a D, rect: &'a Rect, d_sep: f64, params: &ValidSpacingParams) -> Result<Self> {
+    fn new(field: &'a D, rect: &Rect, d_sep: f64, params: &ValidSpacingParams) -> Result<Self> {
         check_planar(field)?;
         positive("d_sep", d_sep)?;
         let p = &params.0;
@@ -347,7 +421,7 @@ impl<'a, D: Dynamics + ?Sized> Spacing<'a, D> {
         Ok(Spacing {
             tracer: Tracer {
                 field,
-                rect,
+                rect: *rect,
                 params: StreamlineParams {
                     step: p.step_ratio * d_sep,
                     max_length: p.max_length_ratio * d_sep,
@@ -355,34 +429,68 @@ impl<'a, D: Dynamics + ?Sized> Spacing<'a, D> {
                     min_speed: p.min_speed,
                 },
             },
-            d_sep,
-            d_test: p.test_ratio * d_sep,
-            min_length: p.min_length_ratio * d_sep,
-            max_points: p.max_points,
-            ncx,
-            ncy,
-            bins: Bins::new(ncx * ncy),
-            lines: Vec::new(),
-            total_points: 0,
-            queue: VecDeque::new(),
-            seed_cells: Vec::new(),
-            seed_limited: 0,
+            s: SpacingState {
+                d_sep,
+                d_test: p.test_ratio * d_sep,
+                min_length: p.min_length_ratio * d_sep,
+                max_points: p.max_points,
+                ncx,
+                ncy,
+                bins: Bins::new(ncx * ncy),
+                ..SpacingState::default()
+            },
         })
+    }
+
+    /// The whole algorithm from where it stands (see [`StreamlineBuild`]): returns true once the last
+    /// cell centre is done, false as soon as `more()` says stop.
+    fn run(&mut self, seeds: &[[f64; 2]], more: &mut impl FnMut() -> bool) -> bool {
+        loop {
+            if !self.drain_within(more) {
+                return false;
+            }
+            let cells = self.s.ncx * self.s.ncy;
+            match self.s.stage {
+                Stage::Start => self.s.stage = Stage::Seeds(0),
+                Stage::Seeds(k) => match seeds.get(k) {
+                    Some(&seed) => {
+                        self.s.stage = Stage::Seeds(k + 1);
+                        self.try_seed(seed);
+                    }
+                    None => self.s.stage = Stage::Cells(0),
+                },
+                Stage::Cells(c) if c < cells => {
+                    self.s.stage = Stage::Cells(c + 1);
+                    if self.try_seed(self.cell_centre(c)) && !more() {
+                        return false;
+                    }
+                }
+                Stage::Cells(_) | Stage::Done => {
+                    self.s.stage = Stage::Done;
+                    return true;
+                }
+            }
+        }
     }
 
     /// Tries the centre of cell `cell` (row-major) as a seed, then drains the queue.
     fn try_cell_centre(&mut self, cell: usize) {
-        let (ci, cj) = (cell % self.ncx, cell / self.ncx);
-        let (min, max) = (self.tracer.rect.min(), self.tracer.rect.max());
-        let c = [min[0] + (ci as f64 + 0.5) * self.d_sep, min[1] + (cj as f64 + 0.5) * self.d_sep];
-        self.try_seed([c[0].min(max[0]), c[1].min(max[1])]);
+        self.try_seed(self.cell_centre(cell));
         self.drain_queue();
+    }
+
+    /// The centre of cell `cell` (row-major), clamped into the rect.
+    fn cell_centre(&self, cell: usize) -> [f64; 2] {
+        let (ci, cj) = (cell % self.s.ncx, cell / self.s.ncx);
+        let (min, max) = (self.tracer.rect.min(), self.tracer.rect.max());
+        let c = [min[0] + (ci as f64 + 0.5) * self.s.d_sep, min[1] + (cj as f64 + 0.5) * self.s.d_sep];
+        [c[0].min(max[0]), c[1].min(max[1])]
     }
 
     fn cell_of(&self, p: [f64; 2]) -> (usize, usize) {
         let min = self.tracer.rect.min();
-        let ci = ((p[0] - min[0]) / self.d_sep).floor().clamp(0.0, (self.ncx - 1) as f64) as usize;
-        let cj = ((p[1] - min[1]) / self.d_sep).floor().clamp(0.0, (self.ncy - 1) as f64) as usize;
+        let ci = ((p[0] - min[0]) / self.s.d_sep).floor().clamp(0.0, (self.s.ncx - 1) as f64) as usize;
+        let cj = ((p[1] - min[1]) / self.s.d_sep).floor().clamp(0.0, (self.s.ncy - 1) as f64) as usize;
         (ci, cj)
     }
 
@@ -395,10 +503,10 @@ impl<'a, D: Dynamics + ?Sized> Spacing<'a, D> {
     fn first_near(&self, p: [f64; 2], d: f64, conflicts: impl Fn(&Entry) -> bool) -> Option<Entry> {
         let (ci, cj) = self.cell_of(p);
         let d2 = d * d;
-        for j in cj.saturating_sub(1)..=(cj + 1).min(self.ncy - 1) {
-            for i in ci.saturating_sub(1)..=(ci + 1).min(self.ncx - 1) {
+        for j in cj.saturating_sub(1)..=(cj + 1).min(self.s.ncy - 1) {
+            for i in ci.saturating_sub(1)..=(ci + 1).min(self.s.ncx - 1) {
                 let near = |e: &&Entry| DVec2::from(e.p).distance_squared(p.into()) < d2 && conflicts(e);
-                if let Some(e) = self.bins.iter(j * self.ncx + i).find(near) {
+                if let Some(e) = self.s.bins.iter(j * self.s.ncx + i).find(near) {
                     return Some(*e);
                 }
             }
@@ -408,25 +516,26 @@ impl<'a, D: Dynamics + ?Sized> Spacing<'a, D> {
 
     fn cell_index(&self, p: [f64; 2]) -> usize {
         let (ci, cj) = self.cell_of(p);
-        cj * self.ncx + ci
+        cj * self.s.ncx + ci
     }
 
     fn insert(&mut self, e: Entry) {
         let idx = self.cell_index(e.p);
-        self.bins.push(idx, e);
+        self.s.bins.push(idx, e);
     }
 
-    /// Grows a line from `seed` if it is a valid seed; queues it if kept.
-    fn try_seed(&mut self, seed: [f64; 2]) {
-        if self.total_points >= self.max_points
+    /// Grows a line from `seed` if it is a valid seed; queues it if kept. Returns whether a line was
+    /// traced (kept or not).
+    fn try_seed(&mut self, seed: [f64; 2]) -> bool {
+        if self.s.total_points >= self.s.max_points
             || !self.tracer.rect.contains(seed)
-            || self.any_near(seed, 0.99 * self.d_sep, |_| true)
+            || self.any_near(seed, 0.99 * self.s.d_sep, |_| true)
         {
-            return;
+            return false;
         }
-        let id = self.lines.len() as u32;
-        let mark = self.bins.len();
-        let (d_test, window) = (self.d_test, 2.0 * self.d_test);
+        let id = self.s.lines.len() as u32;
+        let mark = self.s.bins.len();
+        let (d_test, window) = (self.s.d_test, 2.0 * self.s.d_test);
         // The closure needs `self` mutably (to insert) and immutably (to test), so it works on a
         // temporary that is put back afterwards.
         let tracer = Tracer { field: self.tracer.field, rect: self.tracer.rect, params: self.tracer.params };
@@ -439,36 +548,61 @@ impl<'a, D: Dynamics + ?Sized> Spacing<'a, D> {
         };
         let line = tracer.trace(seed, &mut accept);
         match line {
-            Some(line) if line.length() >= self.min_length && line.len() >= 2 => {
-                self.total_points += line.len();
-                self.lines.push(line);
-                self.queue.push_back(id as usize);
+            Some(line) if line.length() >= self.s.min_length && line.len() >= 2 => {
+                self.s.total_points += line.len();
+                self.s.lines.push(line);
+                self.s.queue.push_back(id as usize);
             }
-            _ => self.bins.truncate(mark),
+            _ => self.s.bins.truncate(mark),
         }
+        true
     }
 
     fn drain_queue(&mut self) {
-        while let Some(l) = self.queue.pop_front() {
-            let limited = l < self.seed_limited;
-            let n = self.lines.get(l).map_or(0, Streamline::len);
-            for k in 0..n {
-                // Line `l` is not modified while its seeds are tried (only new lines are added).
-                let Some(pts) = self.lines.get(l).map(|line| &line.points) else { break };
-                let (a, p, b) = (pts[k.saturating_sub(1)], pts[k], pts[(k + 1).min(n - 1)]);
-                if limited && !self.seed_cells.get(self.cell_index(p)).copied().unwrap_or(false) {
-                    continue;
-                }
-                let t = DVec2::from(b) - DVec2::from(a);
-                let len = t.length();
-                if len <= 0.0 || !len.is_finite() {
-                    continue;
-                }
-                let nrm = t.perp() / len;
-                for side in [1.0, -1.0] {
-                    self.try_seed((DVec2::from(p) + side * self.d_sep * nrm).to_array());
-                }
+        self.drain_within(&mut || true);
+    }
+
+    /// Tries seeds at `d_sep` on both sides of every point of every queued line, in queue order, until
+    /// the queue is empty (true) or `more()`, asked after each point, says stop (false; the next call
+    /// goes on from the next point).
+    fn drain_within(&mut self, more: &mut impl FnMut() -> bool) -> bool {
+        loop {
+            let (l, k) = match self.s.current.take() {
+                Some(at) => at,
+                None => match self.s.queue.pop_front() {
+                    Some(l) => (l, 0),
+                    None => return true,
+                },
+            };
+            let n = self.s.lines.get(l).map_or(0, Streamline::len);
+            if k >= n {
+                continue;
             }
+            self.s.current = Some((l, k + 1));
+            self.seed_beside(l, k, n);
+            if !more() {
+                return false;
+            }
+        }
+    }
+
+    /// Tries the two seeds beside point `k` of line `l` (of `n` points), along its normal.
+    fn seed_beside(&mut self, l: usize, k: usize, n: usize) {
+        let limited = l < self.s.seed_limited;
+        // Line `l` is not modified while its seeds are tried (only new lines are added).
+        let Some(pts) = self.s.lines.get(l).map(|line| &line.points) else { return };
+        let (a, p, b) = (pts[k.saturating_sub(1)], pts[k], pts[(k + 1).min(n - 1)]);
+        if limited && !self.s.seed_cells.get(self.cell_index(p)).copied().unwrap_or(false) {
+            return;
+        }
+        let t = DVec2::from(b) - DVec2::from(a);
+        let len = t.length();
+        if len <= 0.0 || !len.is_finite() {
+            return;
+        }
+        let nrm = t.perp() / len;
+        for side in [1.0, -1.0] {
+            self.try_seed((DVec2::from(p) + side * self.s.d_sep * nrm).to_array());
         }
     }
 }
@@ -476,7 +610,7 @@ impl<'a, D: Dynamics + ?Sized> Spacing<'a, D> {
 /// The shared RK4 tracer on the unit direction field.
 struct Tracer<'a, D: ?Sized> {
     field: &'a D,
-    rect: &'a Rect,
+    rect: Rect,
     params: StreamlineParams,
 }
 
@@ -545,7 +679,7 @@ impl<D: Dynamics + ?Sized> Tracer<'_, D> {
             let mut q = p + h * step;
             let mut clipped = false;
             if !self.rect.contains(q.to_array()) {
-                let Some(t) = exit_fraction(self.rect, p, q) else {
+                let Some(t) = exit_fraction(&self.rect, p, q) else {
                     return;
                 };
                 q = p + t * (q - p);

@@ -113,14 +113,14 @@ pub fn respace_streamlines<D: Dynamics + ?Sized>(
     changed: &ChangedCells,
 ) -> Result<Vec<Streamline>> {
     let mut state = Spacing::new(field, rect, d_sep, params)?;
-    let same_grid = changed.ncx == state.ncx
-        && changed.ncy == state.ncy
+    let same_grid = changed.ncx == state.s.ncx
+        && changed.ncy == state.s.ncy
         && changed.d_sep == d_sep
         && changed.min == rect.min();
     if !same_grid {
         return Err(Error::DimensionMismatch {
             what: "changed cells (grid of another rect or d_sep)",
-            expected: state.ncx * state.ncy,
+            expected: state.s.ncx * state.s.ncy,
             got: changed.ncx * changed.ncy,
         });
     }
@@ -128,9 +128,9 @@ pub fn respace_streamlines<D: Dynamics + ?Sized>(
         return Ok(old.to_vec());
     }
     let cuts = state.adopt_runs(old, &changed.flags);
-    let runs = state.lines.len();
-    state.seed_cells = changed.dilated();
-    state.seed_limited = runs;
+    let runs = state.s.lines.len();
+    state.s.seed_cells = changed.dilated();
+    state.s.seed_limited = runs;
 
     let mut joins: Vec<Option<usize>> = vec![None; runs];
     let mut joined_into = vec![false; runs];
@@ -148,13 +148,13 @@ pub fn respace_streamlines<D: Dynamics + ?Sized>(
             state.extend(a, -1.0, |_| false);
         }
     }
-    state.queue.extend(0..runs);
+    state.s.queue.extend(0..runs);
     state.drain_queue();
-    let sweep: Vec<usize> = (0..state.seed_cells.len()).filter(|&c| state.seed_cells[c]).collect();
+    let sweep: Vec<usize> = (0..state.s.seed_cells.len()).filter(|&c| state.s.seed_cells[c]).collect();
     for cell in sweep {
         state.try_cell_centre(cell);
     }
-    Ok(chain(std::mem::take(&mut state.lines), &joins, &joined_into))
+    Ok(chain(std::mem::take(&mut state.s.lines), &joins, &joined_into))
 }
 
 /// Whether a kept run was cut at its start and at its end.
@@ -199,7 +199,7 @@ impl<D: Dynamics + ?Sized> Spacing<'_, D> {
     /// through the flags' dilation (they always touch a flagged cell). O(old points).
     fn adopt_runs(&mut self, old: &[Streamline], flags: &[bool]) -> Vec<Cut> {
         let mut cuts = Vec::new();
-        self.bins.reserve(old.iter().map(Streamline::len).sum());
+        self.s.bins.reserve(old.iter().map(Streamline::len).sum());
         for line in old {
             let inside: Vec<bool> =
                 line.points.iter().map(|p| flags.get(self.cell_index(*p)).copied().unwrap_or(true)).collect();
@@ -217,7 +217,7 @@ impl<D: Dynamics + ?Sized> Spacing<'_, D> {
                     points: line.points[start..k].to_vec(),
                     speeds: line.speeds.get(start..k).map_or_else(|| vec![0.0; k - start], <[f64]>::to_vec),
                 };
-                if run.len() >= 2 && run.length() >= self.min_length {
+                if run.len() >= 2 && run.length() >= self.s.min_length {
                     cuts.push(Cut { start: start > 0, end: k < line.len() });
                     self.adopt(run);
                 }
@@ -228,7 +228,7 @@ impl<D: Dynamics + ?Sized> Spacing<'_, D> {
 
     /// Bins `line`'s points under a new id and keeps it. O(len).
     fn adopt(&mut self, line: Streamline) {
-        let id = self.lines.len() as u32;
+        let id = self.s.lines.len() as u32;
         let mut s = 0.0;
         for (k, &p) in line.points.iter().enumerate() {
             if k > 0 {
@@ -236,20 +236,20 @@ impl<D: Dynamics + ?Sized> Spacing<'_, D> {
             }
             self.insert(Entry { p, line: id, s });
         }
-        self.total_points += line.len();
-        self.lines.push(line);
+        self.s.total_points += line.len();
+        self.s.lines.push(line);
     }
 
     /// Continues line `id` from its end (`sign > 0`, downstream) or its start (`sign < 0`) under the
     /// spacing rules. Going downstream, meeting the first points of a line `b` with `joinable(b)`
     /// whose start flows the same way stops the continuation there and returns `b`.
     fn extend(&mut self, id: usize, sign: f64, joinable: impl Fn(usize) -> bool) -> Option<usize> {
-        let line = self.lines.get(id)?;
+        let line = self.s.lines.get(id)?;
         let (seed, s0) =
             if sign > 0.0 { (*line.points.last()?, line.length()) } else { (*line.points.first()?, 0.0) };
         let seed_speed =
             if sign > 0.0 { line.speeds.last() } else { line.speeds.first() }.copied().unwrap_or(0.0);
-        let (d_test, window, step) = (self.d_test, 2.0 * self.d_test, self.tracer.params.step);
+        let (d_test, window, step) = (self.s.d_test, 2.0 * self.s.d_test, self.tracer.params.step);
         let tracer =
             super::Tracer { field: self.tracer.field, rect: self.tracer.rect, params: self.tracer.params };
         let me = id as u32;
@@ -280,8 +280,8 @@ impl<D: Dynamics + ?Sized> Spacing<'_, D> {
         let mut ext = Streamline { points: vec![seed], speeds: vec![seed_speed] };
         tracer.half(&mut ext, sign, &mut accept);
         let added = ext.len().saturating_sub(1);
-        self.total_points += added;
-        if let Some(line) = self.lines.get_mut(id) {
+        self.s.total_points += added;
+        if let Some(line) = self.s.lines.get_mut(id) {
             if sign > 0.0 {
                 line.points.extend_from_slice(&ext.points[1..]);
                 line.speeds.extend_from_slice(&ext.speeds[1..]);
@@ -298,7 +298,7 @@ impl<D: Dynamics + ?Sized> Spacing<'_, D> {
 
     /// Whether line `b` starts in roughly direction `d` (within 60 degrees).
     fn starts_along(&self, b: usize, d: [f64; 2]) -> bool {
-        let Some(line) = self.lines.get(b) else { return false };
+        let Some(line) = self.s.lines.get(b) else { return false };
         let (Some(p0), Some(p1)) = (line.points.first(), line.points.get(1)) else { return false };
         let (t, d) = (DVec2::from(*p1) - DVec2::from(*p0), DVec2::from(d));
         let (nt, nd) = (t.length(), d.length());

@@ -7,7 +7,9 @@
 //! - `feed`: open a demonstration set ([`crate::draw_script::demo_set_csv`]: seven LASA-like
 //!   demonstrations of 1000 samples), then Feed (every 10th sample, a few per frame).
 //! - `seds`: open the same set, then Learn SEDS (EM, L-BFGS over frames, then the history replayed
-//!   over the new base).
+//!   over the new base), twice: the browser compiles WebAssembly functions lazily, on their first
+//!   call (10-30 ms of compilation inside a frame), so the first run shows what a user meets once
+//!   per page load and the second the steady state.
 
 use serde::Serialize;
 
@@ -55,7 +57,7 @@ pub const HISTORY: &[Action] = &[Action::Clear, Action::Undo, Action::Undo, Acti
 /// The `feed` benchmark's actions.
 pub const FEED: &[Action] = &[Action::OpenDemos, Action::Feed];
 /// The `seds` benchmark's actions.
-pub const SEDS: &[Action] = &[Action::OpenDemos, Action::LearnSeds];
+pub const SEDS: &[Action] = &[Action::OpenDemos, Action::LearnSeds, Action::LearnSeds];
 
 /// How one action went.
 #[derive(Debug, Clone, PartialEq, Serialize)]

@@ -8,7 +8,7 @@ use crate::clock;
 use crate::demonstration::TrainingPair;
 use crate::dynamics::BaseDynamics;
 use crate::error::Result;
-use crate::seds::{CheckedSedsParams, EmRun, SedsParams, SedsTrainer, TrainingSet};
+use crate::seds::{CheckedSedsParams, EmRun, GmmFit, SedsParams, SedsTrainer, TrainingSet};
 
 /// EM iterations per step (about 0.3 ms each natively for 700 LASA pairs at K = 5).
 const EM_ITERATIONS_PER_STEP: usize = 8;
@@ -42,11 +42,13 @@ pub struct SedsJob {
 
 #[derive(Debug)]
 enum Stage {
-    /// EM over the joint data, then the trainer is built from it.
+    /// EM over the joint data, then (a step of its own) the trainer is built from its fit.
     Mixture {
         em: Box<EmRun>,
         data: Box<TrainingSet>,
         params: CheckedSedsParams,
+        /// EM's result once it has converged, for the next step to build the trainer from.
+        fit: Option<Box<GmmFit>>,
     },
     Optimise(Box<SedsTrainer>),
 }
@@ -57,7 +59,7 @@ impl SedsJob {
     pub fn start(data: &TrainingSet, params: &SedsParams) -> Result<Self> {
         let params = params.check()?;
         let stage = match SedsTrainer::start_em(data, &params)? {
-            Some(em) => Stage::Mixture { em: Box::new(em), data: Box::new(data.clone()), params },
+            Some(em) => Stage::Mixture { em: Box::new(em), data: Box::new(data.clone()), params, fit: None },
             None => Stage::Optimise(Box::new(SedsTrainer::new(data, &params)?)),
         };
         Ok(Self { stage })
@@ -80,18 +82,21 @@ impl SedsJob {
     /// evaluations, O(n K D^2) each).
     pub fn step(&mut self, budget_iterations: u64) -> JobState {
         let trainer = match &mut self.stage {
-            Stage::Mixture { em, data, params } => {
-                match em.step(EM_ITERATIONS_PER_STEP) {
-                    Ok(false) => return JobState::Mixture { em_iteration: em.iterations() },
-                    Ok(true) => {}
-                    Err(e) => return JobState::Failed(e.to_string()),
-                }
-                let fit = em.as_ref().clone().into_fit();
-                match SedsTrainer::from_fit(data, params, &fit) {
+            Stage::Mixture { data, params, fit: Some(fit), .. } => {
+                let em_iteration = fit.log_likelihood.len() - 1;
+                match SedsTrainer::from_fit(data, params, fit) {
                     Ok(trainer) => self.stage = Stage::Optimise(Box::new(trainer)),
                     Err(e) => return JobState::Failed(e.to_string()),
                 }
-                return JobState::Mixture { em_iteration: fit.log_likelihood.len() - 1 };
+                return JobState::Mixture { em_iteration };
+            }
+            Stage::Mixture { em, fit, .. } => {
+                match em.step(EM_ITERATIONS_PER_STEP) {
+                    Ok(false) => {}
+                    Ok(true) => *fit = Some(Box::new(em.as_ref().clone().into_fit())),
+                    Err(e) => return JobState::Failed(e.to_string()),
+                }
+                return JobState::Mixture { em_iteration: em.iterations() };
             }
             Stage::Optimise(trainer) => trainer,
         };
@@ -106,17 +111,19 @@ impl SedsJob {
         }
     }
 
-    /// Steps (8 EM iterations, or one L-BFGS iteration) until `budget_ms` of wall time is spent, at
-    /// least one; returns the last state. The model it ends with is the one counted steps give: L-BFGS
-    /// resumes from its state whatever the split. A call overruns the budget by at most one step; the
-    /// longest is the one that ends EM and builds the optimiser (up to about 30 ms in the browser for
-    /// 700 pairs at K = 5).
+    /// Steps (8 EM iterations, building the optimiser from EM's fit, or one L-BFGS iteration) while
+    /// `budget_ms` of wall time is not spent, at least one; returns the last state. A step is not
+    /// started when the previous one, taken again, would end past the budget, so a call overruns it by
+    /// at most the difference between two steps' costs. The model it ends with is the one counted
+    /// steps give: L-BFGS resumes from its state whatever the split.
     pub fn step_within(&mut self, budget_ms: f64) -> JobState {
         let t0 = clock::now_ms();
         loop {
+            let t_step = clock::now_ms();
             let state = self.step(1);
+            let now = clock::now_ms();
             let working = matches!(state, JobState::Mixture { .. } | JobState::Running { .. });
-            if !working || clock::now_ms() - t0 >= budget_ms {
+            if !working || now - t0 + (now - t_step) >= budget_ms {
                 return state;
             }
         }

@@ -9,10 +9,17 @@
 //! by more than [`REZOOM`]; other frames only map cached lines to the screen. While a stroke is drawn
 //! the grid is coarse ([`COARSE_NODE_PX`]) so each accepted point is reflected within the frame; the
 //! fine grid follows once the pen lifts (progressive refinement).
+//!
+//! A full rebuild can be given a time budget for its streamlines ([`RenderCache::with_line_budget_ms`]):
+//! over a slow base (a learned SEDS model) tracing the view's lines takes longer than a frame, so the
+//! new grid is shown at once with the previous lines, and the new lines are traced on over the next
+//! frames ([`StreamlineBuild`]) and replace them when complete, equal to a blocking rebuild's.
 
 use crate::clock;
 use crate::dynamics::{BaseDynamics, Dynamics as _};
-use crate::field::{ChangedCells, SpacingParams, Streamline, evenly_spaced_streamlines, respace_streamlines};
+use crate::field::{
+    ChangedCells, SpacingParams, Streamline, StreamlineBuild, evenly_spaced_streamlines, respace_streamlines,
+};
 use crate::geometry::Rect;
 use crate::grid::Grid;
 use crate::model::{GpMds, ModulationGrid};
@@ -99,9 +106,44 @@ impl FieldData {
 #[derive(Debug, Default)]
 pub struct RenderCache {
     data: Option<FieldData>,
+    /// The streamlines of `data`'s grid while they are still traced (`data.lines` are the previous
+    /// ones meanwhile).
+    tracing: Option<PendingLines>,
+    /// Wall time a call may spend on streamlines before the rest waits for the next call (ms);
+    /// `None`: no limit.
+    line_budget_ms: Option<f64>,
+    /// Work of the last [`RenderCache::get`].
+    work: FrameWork,
     base_lines: Option<(u64, f32, Rect, f64, Vec<Streamline>)>,
     rebuilds: u64,
     rebuilt_last: bool,
+}
+
+/// Streamlines traced over several calls, on the base they were started with.
+#[derive(Debug)]
+struct PendingLines {
+    build: StreamlineBuild,
+    base: BaseDynamics,
+}
+
+/// What the last [`RenderCache::get`] computed, wall time in ms (zero when it reused everything).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct FrameWork {
+    /// The modulation grid.
+    pub grid_ms: f64,
+    /// Streamlines (a rebuild's, a respace's, or a piece of a spread rebuild's).
+    pub lines_ms: f64,
+}
+
+/// A stop rule for [`StreamlineBuild::step`]: true until `budget_ms` (none: no limit) has passed since
+/// the call, looking at the clock every 16 asks.
+fn within(budget_ms: Option<f64>) -> impl FnMut() -> bool {
+    let t0 = clock::now_ms();
+    let mut asks = 0u32;
+    move || {
+        asks = asks.wrapping_add(1);
+        budget_ms.is_none_or(|ms| asks % 16 != 0 || clock::now_ms() - t0 < ms)
+    }
 }
 
 fn stale(key_eq: bool, domain: &Rect, scale: f64, visible: &Rect, now: f64) -> bool {
@@ -161,18 +203,26 @@ impl RenderCache {
     /// work restricted to the changed cells for a respace; O(1) when fresh.
     pub fn get(&mut self, key: FieldKey, model: &GpMds, visible: Rect, scale: f64) -> &FieldData {
         let fits = |d: &FieldData| !stale(true, &d.domain, d.scale, &visible, scale);
+        let tracing = self.tracing.is_some();
         let (up_to_date, respace) = match &self.data {
             Some(d) if fits(d) && d.key == key => (true, false),
+            // Lines still traced: a new revision waits for them, then respaces from them.
+            Some(d) if fits(d) && FieldKey { revision: key.revision, ..d.key } == key && tracing => {
+                (true, false)
+            }
             Some(d) if fits(d) && FieldKey { revision: key.revision, ..d.key } == key => (false, true),
             _ => (false, false),
         };
         self.rebuilt_last = !up_to_date;
+        self.work = FrameWork::default();
         if !up_to_date {
             let t0 = clock::now_ms();
             if !(respace && self.respace(key, model, t0)) {
                 self.rebuild(key, model, visible, scale, t0);
             }
             self.rebuilds += 1;
+        } else if tracing {
+            self.trace_on();
         }
         // Just filled when it was stale.
         self.data.get_or_insert_with(|| FieldData {
@@ -206,11 +256,22 @@ impl RenderCache {
         let d_sep = f64::from(key.spacing_px) / scale;
         let field = GridField { base: model.base(), gains: &gains };
         let seed = attractor_of(model.base()).map_or(visible.center(), |a| [a[0] + d_sep, a[1]]);
-        let lines = match spacing_params(vec![seed], key.coarse) {
-            Some(p) => evenly_spaced_streamlines(&field, &domain, d_sep, &p).unwrap_or_default(),
+        let t_lines = clock::now_ms();
+        let mut build = spacing_params(vec![seed], key.coarse)
+            .and_then(|p| StreamlineBuild::new(&field, &domain, d_sep, &p).ok());
+        let finished = build.as_mut().is_none_or(|b| b.step(&field, within(self.line_budget_ms)));
+        let previous = self.data.take().map(|d| d.lines).unwrap_or_default();
+        self.tracing = None;
+        let lines = match build {
+            Some(b) if finished => b.into_lines(),
+            Some(b) => {
+                self.tracing = Some(PendingLines { build: b, base: model.base().clone() });
+                previous
+            }
             None => Vec::new(),
         };
         let build_ms = clock::now_ms() - t0;
+        self.work = FrameWork { grid_ms, lines_ms: build_ms - (t_lines - t0) };
         let traced_gains = gains.values().to_vec();
         self.data = Some(FieldData {
             key,
@@ -263,7 +324,39 @@ impl RenderCache {
         d.respaced = Some(changed.fraction() as f32);
         (d.key, d.grid, d.gains, d.lines, d.grid_ms) = (key, grid, gains, lines, grid_ms);
         d.build_ms = clock::now_ms() - t0;
+        self.work = FrameWork { grid_ms, lines_ms: d.build_ms - grid_ms };
         true
+    }
+
+    /// Goes on tracing the pending streamlines within the budget; installs them when complete.
+    fn trace_on(&mut self) {
+        let (Some(pending), Some(d)) = (self.tracing.as_mut(), self.data.as_mut()) else { return };
+        let t0 = clock::now_ms();
+        let field = GridField { base: &pending.base, gains: &d.gains };
+        let finished = pending.build.step(&field, within(self.line_budget_ms));
+        let ms = clock::now_ms() - t0;
+        d.build_ms += ms;
+        self.work.lines_ms = ms;
+        if finished && let Some(done) = self.tracing.take() {
+            d.lines = done.build.into_lines();
+        }
+    }
+
+    /// A cache that spends at most about `ms` per [`RenderCache::get`] on streamlines (one seed's
+    /// line more at most); the rest of a rebuild's lines follow in the next calls, the previous lines
+    /// standing meanwhile. Non-finite or negative values mean no limit.
+    pub fn with_line_budget_ms(ms: f64) -> Self {
+        Self { line_budget_ms: (ms >= 0.0 && ms.is_finite()).then_some(ms), ..Self::default() }
+    }
+
+    /// Whether streamlines of the current grid are still being traced (call `get` again next frame).
+    pub fn tracing(&self) -> bool {
+        self.tracing.is_some()
+    }
+
+    /// The work done by the last [`RenderCache::get`].
+    pub fn work(&self) -> FrameWork {
+        self.work
     }
 
     /// Refreshes the original dynamics' streamlines (keyed on `epoch` and the spacing; same staleness
@@ -410,6 +503,45 @@ mod tests {
                 let cos = (t[0] * v[0] + t[1] * v[1]) / (t[0].hypot(t[1]) * v[0].hypot(v[1]));
                 assert!(cos > 0.95, "segment at {mid:?} crosses the field: cos {cos}");
             }
+        }
+    }
+
+    #[test]
+    fn a_line_budget_spreads_a_rebuild_and_keeps_the_previous_lines_meanwhile() {
+        let mut m = model();
+        for k in 0..30 {
+            m.offer(&[-0.5 + 0.03 * f64::from(k), 0.6], &[0.8, 0.0]).unwrap();
+        }
+        let key = FieldKey { epoch: 0, revision: m.revision(), spacing_px: 20.0, coarse: false };
+        let blocking = RenderCache::default().get(key, &m, visible(), 200.0).clone();
+        assert!(blocking.lines.len() > 10);
+        let mut cache = RenderCache::with_line_budget_ms(0.0);
+        let first = cache.get(key, &m, visible(), 200.0).clone();
+        assert!(cache.tracing(), "a zero budget cannot trace the whole view in one call");
+        assert!(first.lines.is_empty(), "nothing was shown before: no lines yet");
+        let mut calls = 1;
+        while cache.tracing() {
+            // A new revision waits for the lines instead of restarting them.
+            let later = FieldKey { revision: key.revision + calls, ..key };
+            let d = cache.get(later, &m, visible(), 200.0);
+            assert_eq!(d.key(), key);
+            calls += 1;
+            assert!(calls < 100_000, "never finished");
+        }
+        assert!(calls > 3, "{calls} calls");
+        assert_eq!(cache.rebuilds(), 1, "continuing is not a rebuild");
+        let done = cache.current().unwrap();
+        assert_eq!(done.lines, blocking.lines, "the spread lines equal the blocking rebuild's");
+        assert_eq!(done.gains.values(), blocking.gains.values());
+        // A rebuild for another zoom shows the previous lines until its own are traced.
+        let shown = cache.get(key, &m, visible(), 400.0).lines.clone();
+        assert!(cache.tracing());
+        assert_eq!(shown, blocking.lines);
+        // Bad budgets mean no limit.
+        for ms in [f64::NAN, -1.0, f64::INFINITY] {
+            let mut c = RenderCache::with_line_budget_ms(ms);
+            c.get(key, &m, visible(), 200.0);
+            assert!(!c.tracing(), "{ms}");
         }
     }
 

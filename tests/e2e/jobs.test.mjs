@@ -102,7 +102,9 @@ test('?bench=feed: a demonstration set opened and fed over many frames', async (
 
 test('?bench=seds: SEDS learned from a demonstration set over frames, then the history replayed over it', async () => {
   const { actions } = await runCheckedBench('seds');
-  assert.deepEqual(actions.map((a) => a.action), ['open demos', 'learn seds']);
-  assert.ok(actions[1].busy_frames > 1, `SEDS and its replay ran over ${actions[1].busy_frames} frames`);
-  assert.ok(actions[1].m_after > 0);
+  assert.deepEqual(actions.map((a) => a.action), ['open demos', 'learn seds', 'learn seds']);
+  for (const a of actions.slice(1)) {
+    assert.ok(a.busy_frames > 1, `SEDS and its replay ran over ${a.busy_frames} frames`);
+    assert.ok(a.m_after > 0);
+  }
 });
