@@ -189,6 +189,16 @@ impl TrainingPair {
     }
 }
 
+/// The median of the speeds `|v|` (the upper one for an even count; 0 for none): a recorded
+/// demonstration's reference speed for the rest rule ([`crate::model::GpMds::set_stroke_speed`]).
+/// O(n log n).
+pub fn median_speed<'a>(velocities: impl IntoIterator<Item = &'a [f64]>) -> f64 {
+    let mut speeds: Vec<f64> =
+        velocities.into_iter().map(|v| v.iter().map(|c| c * c).sum::<f64>().sqrt()).collect();
+    speeds.sort_by(f64::total_cmp);
+    speeds.get(speeds.len() / 2).copied().unwrap_or(0.0)
+}
+
 /// Incremental validation, dropping and resampling (steps 1–3), shared by batch and streaming.
 #[derive(Debug, Clone)]
 struct Resampler {

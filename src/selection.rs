@@ -10,7 +10,8 @@
 //!
 //! **Samples at rest.** Before either test, a sample slower than `rest_ratio |f(x)|`
 //! ([`crate::model::ModelSettings::rest_ratio`], default 0.2), or, when the stroke's reference speed
-//! `v` is known ([`crate::model::GpMds::set_stroke_speed`]), slower than `stroke_rest_ratio v`
+//! `v` is known ([`crate::model::GpMds::set_stroke_speed`]: a recorded demonstration's median speed, in
+//! `gpmds-eval` and in a session's [`crate::session::Operation::Demonstration`]), slower than `stroke_rest_ratio v`
 //! ([`crate::model::ModelSettings::stroke_rest_ratio`], default 0.4), is rejected as [`Reason::AtRest`] and
 //! contributes nothing, neither angle nor speed, and `J1`, `J2` are not computed for it. Such samples
 //! are where a demonstration starts or stops (LASA's start at rest) or where the pen pauses: their

@@ -32,10 +32,47 @@ pub const SESSION_VERSION: u32 = 1;
 pub enum Operation {
     /// A demonstrated stroke: its training pairs in order.
     Stroke(Vec<TrainingPair>),
+    /// A recorded demonstration (fed from a loaded file): its training pairs in order and its
+    /// reference speed `v` (the median `|xdot|` of the pairs, finite and > 0). Its samples slower
+    /// than `stroke_rest_ratio v` are at rest ([`GpMds::set_stroke_speed`]), as `gpmds-eval` offers
+    /// LASA's demonstrations; a drawn stroke, whose speed is not known ahead, has no such reference.
+    Demonstration {
+        /// Training pairs in order.
+        pairs: Vec<TrainingPair>,
+        /// The reference speed `v`.
+        reference_speed: f64,
+    },
     /// Removal of the GP training point with this index.
     DeletePoint(usize),
     /// Removal of everything before it.
     Clear,
+}
+
+impl Operation {
+    /// The training pairs of a stroke or a demonstration; `None` for other operations.
+    pub fn pairs(&self) -> Option<&[TrainingPair]> {
+        match self {
+            Self::Stroke(pairs) | Self::Demonstration { pairs, .. } => Some(pairs),
+            Self::DeletePoint(_) | Self::Clear => None,
+        }
+    }
+
+    /// Starts this stroke's or demonstration's stroke in `model` (with the demonstration's reference).
+    fn begin_in(&self, model: &mut GpMds) {
+        model.begin_stroke();
+        if let Self::Demonstration { reference_speed, .. } = self {
+            model.set_stroke_speed(*reference_speed);
+        }
+    }
+}
+
+/// Errors unless `v` is a usable reference speed (finite and > 0). O(1).
+fn check_reference_speed(v: f64) -> Result<()> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(Error::OutOfRange { what: "demonstration reference speed", value: v, allowed: "finite and > 0" })
+    }
 }
 
 /// Every offered sample, for display: where, what was demonstrated, and the decision.
@@ -81,6 +118,8 @@ struct ActiveStroke {
     pruned: bool,
     /// [`Session::active_stroke_number`].
     serial: u64,
+    /// Set for a demonstration ([`Session::begin_demonstration`]).
+    reference_speed: Option<f64>,
 }
 
 /// Bookkeeping for an applied stroke, so that undoing it can truncate instead of replaying.
@@ -182,7 +221,7 @@ impl Session {
         let Some(i) = self.history.iter().rposition(|(op, _)| *op == Operation::Clear) else {
             return SinceClear::default();
         };
-        let strokes = self.history[..i].iter().filter(|(op, _)| matches!(op, Operation::Stroke(_))).count();
+        let strokes = self.history[..i].iter().filter(|(op, _)| op.pairs().is_some()).count();
         SinceClear { strokes, points: self.history[i].1.points_before }
     }
 
@@ -203,8 +242,23 @@ impl Session {
             points_before: self.points.len(),
             pruned: false,
             serial: self.strokes_begun,
+            reference_speed: None,
         });
         self.strokes_begun += 1;
+        Ok(())
+    }
+
+    /// Starts a recorded demonstration (ending any active stroke): like [`Session::begin_stroke`], with
+    /// the demonstration's reference speed `v` ([`crate::demonstration::median_speed`] of its pairs)
+    /// for the rest rule; it is recorded as an [`Operation::Demonstration`]. Errors: `v` not finite
+    /// and > 0 (nothing changes).
+    pub fn begin_demonstration(&mut self, reference_speed: f64) -> Result<()> {
+        check_reference_speed(reference_speed)?;
+        self.begin_stroke()?;
+        self.model.set_stroke_speed(reference_speed);
+        if let Some(active) = self.active.as_mut() {
+            active.reference_speed = Some(reference_speed);
+        }
         Ok(())
     }
 
@@ -290,7 +344,11 @@ impl Session {
         let recorded = !active.pairs.is_empty();
         if recorded {
             let applied = Applied { gp_len_before, points_before, truncatable: !active.pruned };
-            self.push_entry(Operation::Stroke(active.pairs), applied, active.pen);
+            let op = match active.reference_speed {
+                Some(reference_speed) => Operation::Demonstration { pairs: active.pairs, reference_speed },
+                None => Operation::Stroke(active.pairs),
+            };
+            self.push_entry(op, applied, active.pen);
             self.redo.clear();
         }
         StrokeEnd { flushed, recorded }
@@ -314,7 +372,7 @@ impl Session {
 
     /// Appends a history entry (with the stroke's pen samples if it is a stroke).
     fn push_entry(&mut self, op: Operation, applied: Applied, pen: PenStroke) {
-        if matches!(op, Operation::Stroke(_)) {
+        if op.pairs().is_some() {
             self.strokes.push(pen);
         }
         self.history.push((op, applied));
@@ -323,11 +381,8 @@ impl Session {
     /// Removes the last history entry, with its pen samples (empty for non-strokes).
     fn pop_entry(&mut self) -> Option<(Operation, Applied, PenStroke)> {
         let (op, applied) = self.history.pop()?;
-        let pen = if matches!(op, Operation::Stroke(_)) {
-            self.strokes.pop().unwrap_or_default()
-        } else {
-            PenStroke::default()
-        };
+        let pen =
+            if op.pairs().is_some() { self.strokes.pop().unwrap_or_default() } else { PenStroke::default() };
         Some((op, applied, pen))
     }
 
@@ -358,8 +413,11 @@ impl Session {
         let gp_len_before = self.model.len();
         let points_before = self.points.len();
         match op {
-            Operation::Stroke(pairs) => {
-                self.model.begin_stroke();
+            Operation::Stroke(pairs) | Operation::Demonstration { pairs, .. } => {
+                if let Operation::Demonstration { reference_speed, .. } = op {
+                    check_reference_speed(*reference_speed)?;
+                }
+                op.begin_in(&mut self.model);
                 let mut pruned = false;
                 for pair in pairs {
                     let decision = self.model.offer(&pair.x, &pair.xdot)?;
@@ -462,11 +520,11 @@ impl Session {
         for (i, op) in file.operations.into_iter().enumerate() {
             let applied =
                 session.replay_one(&op).map_err(|e| Error::Format(format!("operation {i}: {e}")))?;
-            let pen = match &op {
-                Operation::Stroke(pairs) => PenStroke {
+            let pen = match op.pairs() {
+                Some(pairs) => PenStroke {
                     samples: pairs.iter().map(|p| PenSample { t: 0.0, x: p.x.clone() }).collect(),
                 },
-                _ => PenStroke::default(),
+                None => PenStroke::default(),
             };
             session.push_entry(op, applied, pen);
         }

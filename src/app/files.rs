@@ -162,8 +162,8 @@ impl GpmdsApp {
                 .operations
                 .into_iter()
                 .filter_map(|op| match op {
-                    Operation::Stroke(pairs) => Some(pairs),
-                    _ => None,
+                    Operation::Stroke(pairs) | Operation::Demonstration { pairs, .. } => Some(pairs),
+                    Operation::DeletePoint(_) | Operation::Clear => None,
                 })
                 .flatten()
                 .collect();

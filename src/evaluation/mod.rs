@@ -245,9 +245,7 @@ pub fn train_gpmds(
 
 /// Median of `|xdot|` over a stroke's samples (0 for none). O(n log n).
 fn median_speed(stroke: &[([f64; 2], [f64; 2])]) -> f64 {
-    let mut speeds: Vec<f64> = stroke.iter().map(|(_, v)| v[0].hypot(v[1])).collect();
-    speeds.sort_by(f64::total_cmp);
-    speeds.get(speeds.len() / 2).copied().unwrap_or(0.0)
+    crate::demonstration::median_speed(stroke.iter().map(|(_, v)| v.as_slice()))
 }
 
 /// One reproduction: the rollout's points (data units, at times `i dt`) and why it stopped.

@@ -9,7 +9,7 @@ use thiserror::Error;
 
 use crate::clock;
 use crate::demo_csv::{CsvDemos, CsvError, parse_csv_bytes};
-use crate::demonstration::TrainingPair;
+use crate::demonstration::{TrainingPair, median_speed};
 use crate::dynamics::Dynamics;
 use crate::lasa::{LasaError, parse_lasa};
 use crate::recorded::Demonstration2;
@@ -172,13 +172,16 @@ pub struct FeedProgress {
 }
 
 /// Streams loaded demonstrations into a session, a few pairs per frame, so the user sees each point
-/// accepted or rejected. Each demonstration enters as one stroke, as `gpmds-eval` offers it (the
-/// funnel's rules tell strokes apart), and is undone as a whole. If something else ends the feeder's
+/// accepted or rejected. Each demonstration enters as one stroke with its median speed as the rest
+/// rule's reference ([`Session::begin_demonstration`]), as `gpmds-eval` offers it (the funnel's rules
+/// tell strokes apart), and is undone as a whole. If something else ends the feeder's
 /// stroke meanwhile (an undo, a new setting), the rest of the demonstration goes on in a new stroke;
 /// while another stroke is active (the user drawing) the feeder waits.
 #[derive(Debug, Clone)]
 pub struct Feeder {
     queue: Vec<Vec<TrainingPair>>,
+    /// Each demonstration's reference speed ([`crate::demonstration::median_speed`] of its pairs).
+    speeds: Vec<f64>,
     demo: usize,
     next: usize,
     offered: usize,
@@ -192,7 +195,8 @@ impl Feeder {
     pub fn new(demos: &LoadedDemos, subsample: usize) -> Self {
         let queue = demos.training_pairs(subsample);
         let total = queue.iter().map(Vec::len).sum();
-        Self { queue, demo: 0, next: 0, offered: 0, total, stroke: None }
+        let speeds = queue.iter().map(|d| median_speed(d.iter().map(|p| p.xdot.as_slice()))).collect();
+        Self { queue, speeds, demo: 0, next: 0, offered: 0, total, stroke: None }
     }
 
     /// Offers up to `per_frame` (at least 1) more pairs, stopping early once `budget_ms` is spent
@@ -213,7 +217,11 @@ impl Feeder {
                 Some(id) if Some(id) != self.stroke => break,
                 Some(_) => {}
                 None => {
-                    session.begin_stroke()?;
+                    match self.speeds.get(self.demo).copied().filter(|v| v.is_finite() && *v > 0.0) {
+                        Some(v) => session.begin_demonstration(v)?,
+                        // All at rest: no reference, a plain stroke.
+                        None => session.begin_stroke()?,
+                    }
                     self.stroke = session.active_stroke_number();
                 }
             }
@@ -413,13 +421,27 @@ pub(crate) mod tests {
         assert_eq!(s.counts().collected, total);
         assert_eq!(s.history_depth().0, d.demos().len(), "one stroke per demonstration");
         assert_eq!(s.active_stroke_number(), None, "the last stroke is closed");
-        // Streamed in chunks, the model is the one of each demonstration offered whole.
+        // Streamed in chunks, the model is the one of each demonstration offered whole, and the one
+        // `gpmds-eval` trains: one stroke per demonstration, its median speed the rest reference.
         let mut whole = session();
+        let mut eval_like =
+            crate::model::GpMds::new(s.model().base().clone(), *s.model().settings()).unwrap();
         for pairs in d.training_pairs(5) {
-            whole.add_pairs(pairs).unwrap();
+            let v = median_speed(pairs.iter().map(|p| p.xdot.as_slice()));
+            eval_like.begin_stroke();
+            eval_like.set_stroke_speed(v);
+            for p in &pairs {
+                eval_like.offer(&p.x, &p.xdot).unwrap();
+            }
+            eval_like.end_stroke();
+            whole.begin_demonstration(v).unwrap();
+            whole.push_pairs(pairs).unwrap();
+            whole.end_stroke();
         }
         assert_eq!(whole.to_json(), s.to_json());
         assert_eq!(whole.model().gp().weights(), s.model().gp().weights());
+        assert_eq!(eval_like.gp().weights(), s.model().gp().weights());
+        assert!(s.to_json().contains("reference_speed"), "fed as demonstrations");
         let after = demo_metrics(&d, s.model()).unwrap();
         assert!(after.vrmse < 0.8 * before.vrmse, "{before:?} -> {after:?}");
         assert!(after.edot < before.edot, "{before:?} -> {after:?}");

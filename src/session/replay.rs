@@ -53,7 +53,7 @@ pub enum UndoStart {
 
 /// Work units of replaying `op` (see [`Replay::progress`]): one per offered pair, at least one.
 fn work_units(op: &Operation) -> usize {
-    if let Operation::Stroke(p) = op { p.len().max(1) } else { 1 }
+    op.pairs().map_or(1, |p| p.len().max(1))
 }
 
 impl Replay {
@@ -95,7 +95,7 @@ impl Replay {
     /// finished session's redo stack: the stepped form of a redo. O(M^2) to copy the model.
     fn on_top(from: &Session, op: Operation, pen: PenStroke, redo: Vec<(Operation, PenStroke)>) -> Self {
         let mut strokes = from.strokes.clone();
-        if matches!(op, Operation::Stroke(_)) {
+        if op.pairs().is_some() {
             strokes.push(pen);
         }
         let mut fresh = from.clone();
@@ -120,7 +120,7 @@ impl Replay {
         let mut spent = 0;
         while !self.is_complete() && spent < units.max(1) {
             let op = &self.ops[self.next_op];
-            let Operation::Stroke(pairs) = op else {
+            let Some(pairs) = op.pairs() else {
                 let applied = self.fresh.replay_one(op)?;
                 self.fresh.history.push((op.clone(), applied));
                 self.next_op += 1;
@@ -130,7 +130,7 @@ impl Replay {
             let (gp_len_before, points_before, pruned) = match self.stroke {
                 Some(s) => s,
                 None => {
-                    self.fresh.model.begin_stroke();
+                    op.begin_in(&mut self.fresh.model);
                     (self.fresh.model.len(), self.fresh.points.len(), false)
                 }
             };
@@ -206,10 +206,8 @@ impl Session {
         let (mut ops, mut strokes) = self.history_ops();
         let mut redo = self.redo.clone();
         if let Some(op) = ops.pop() {
-            let pen = match op {
-                Operation::Stroke(_) => strokes.pop().unwrap_or_default(),
-                _ => PenStroke::default(),
-            };
+            let pen =
+                if op.pairs().is_some() { strokes.pop().unwrap_or_default() } else { PenStroke::default() };
             if redoable {
                 redo.push((op, pen));
             }

@@ -314,3 +314,85 @@ fn strokes_keep_their_pen_samples_through_undo_redo_replay_and_clear() {
     assert_eq!(back.strokes().len(), 4);
     assert!(back.strokes()[0].samples.iter().all(|p| p.t == 0.0));
 }
+
+/// A demonstration starting with a slow hook: 10 pairs at speed 0.5, then 30 at speed 2, heading up
+/// from (0.5, -0.6) across the base's flow (|f| ~ 0.8 there).
+fn hooked_demonstration() -> Vec<TrainingPair> {
+    (0..40)
+        .map(|k| {
+            let speed = if k < 10 { 0.5 } else { 2.0 };
+            TrainingPair { x: vec![0.5, -0.6 + 0.02 * f64::from(k)], xdot: vec![0.0, speed] }
+        })
+        .collect()
+}
+
+/// [`fingerprint`] as text: the NaN J1/J2 of samples at rest compare equal.
+fn printed(s: &Session) -> String {
+    format!("{:?}", fingerprint(s))
+}
+
+fn at_rest(s: &Session) -> usize {
+    s.points().iter().filter(|p| p.decision.reason == crate::selection::Reason::AtRest).count()
+}
+
+#[test]
+fn a_demonstration_is_judged_against_its_reference_speed_and_keeps_it_through_the_history() {
+    let pairs = hooked_demonstration();
+    let v = crate::demonstration::median_speed(pairs.iter().map(|p| p.xdot.as_slice()));
+    assert_eq!(v, 2.0);
+    let mut stroke = session();
+    stroke.add_pairs(pairs.clone()).unwrap();
+    let mut demo = session();
+    demo.begin_demonstration(v).unwrap();
+    demo.push_pairs(pairs.clone()).unwrap();
+    demo.end_stroke();
+    // The hook is slower than 0.4 v, not than 0.2 |f|: at rest only in the demonstration.
+    assert_eq!(at_rest(&stroke), 0);
+    assert_eq!(at_rest(&demo), 10);
+    assert_ne!(stroke.model().gp().weights(), demo.model().gp().weights());
+    // As `gpmds-eval` trains: the model's own stroke reference.
+    let mut model = GpMds::new(demo.model().base().clone(), *demo.model().settings()).unwrap();
+    model.begin_stroke();
+    model.set_stroke_speed(v);
+    for p in &pairs {
+        model.offer(&p.x, &p.xdot).unwrap();
+    }
+    model.end_stroke();
+    assert_eq!(model.gp().weights(), demo.model().gp().weights());
+    // Saved, loaded, undone, redone and re-judged, it stays a demonstration.
+    let json = demo.to_json();
+    assert!(json.contains("reference_speed"), "{json}");
+    let loaded = Session::from_json(&json).unwrap();
+    assert_eq!(loaded.to_json(), json);
+    assert_eq!(printed(&loaded), printed(&demo));
+    assert!(demo.undo().unwrap() && demo.redo().unwrap());
+    assert_eq!(printed(&demo), printed(&loaded));
+    demo.set_settings(*demo.model().settings(), true).unwrap();
+    assert_eq!(printed(&demo), printed(&loaded));
+    // The stepped redo (the app's) starts the demonstration's stroke with its reference too.
+    assert!(demo.undo().unwrap());
+    let mut replay = demo.begin_redo().unwrap();
+    while !replay.step(3).unwrap() {}
+    demo.finish_replay(replay).unwrap();
+    assert_eq!(printed(&demo), printed(&loaded));
+}
+
+#[test]
+fn a_bad_reference_speed_is_refused_and_changes_nothing() {
+    let mut s = session();
+    draw(&mut s, [-0.6, 0.4], 0.0, 0.0);
+    let before = fingerprint(&s);
+    for v in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        assert!(s.begin_demonstration(v).is_err(), "{v}");
+        assert_eq!(s.active_stroke_number(), None);
+        assert_eq!(fingerprint(&s), before);
+    }
+    let mut demo = session();
+    demo.begin_demonstration(2.0).unwrap();
+    demo.push_pairs(hooked_demonstration()).unwrap();
+    demo.end_stroke();
+    let json = demo.to_json().replace("\"reference_speed\":2.0", "\"reference_speed\":0.0");
+    assert!(json.contains("\"reference_speed\":0.0"));
+    let err = Session::from_json(&json).unwrap_err().to_string();
+    assert!(err.contains("reference speed"), "{err}");
+}
