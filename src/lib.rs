@@ -67,8 +67,6 @@
 //! # Ok::<(), gpmds::Error>(())
 //! ```
 
-#[cfg(feature = "app")]
-pub mod app;
 pub mod cholesky;
 pub mod clock;
 pub mod convergence;

@@ -6,7 +6,7 @@ use super::canvas::screen_of;
 use super::colormap::{copper_overlay, diverging_overlay};
 use super::heatmap::HeatLayer;
 use super::layer::{Layer, PaintCx};
-use crate::dynamics::Dynamics as _;
+use gpmds::dynamics::Dynamics as _;
 
 /// Colours the legend shares with the canvas painters.
 #[derive(Debug, Clone, Copy)]

@@ -20,17 +20,17 @@ use egui::{
     TextureOptions, pos2, vec2,
 };
 
-use crate::convergence::{
+use gpmds::convergence::{
     CellVerdict, ConvergenceJob, ConvergenceMap, ConvergenceParams, ConvergenceTracker, base_time_scale,
 };
-use crate::dynamics::BaseDynamics;
+use gpmds::dynamics::BaseDynamics;
 
 use super::canvas::screen_of;
 use super::layer::{Layer, PaintCx};
-use crate::clock;
-use crate::geometry;
-use crate::interactive::status::ConvergenceStatus;
-use crate::render::GridField;
+use gpmds::clock;
+use gpmds::geometry;
+use gpmds::interactive::status::ConvergenceStatus;
+use gpmds::render::GridField;
 
 /// Side of a cell in screen points.
 pub const CELL_PX: f64 = 20.0;
@@ -149,7 +149,7 @@ impl ConvergenceLayer {
         visible: geometry::Rect,
         scale: f64,
         blend_inner: f64,
-    ) -> crate::Result<ConvergenceJob> {
+    ) -> gpmds::Result<ConvergenceJob> {
         let rect = visible;
         let [w, h] = visible.size();
         let cells = |len: f64| ((len * scale / CELL_PX).round() as usize).clamp(1, MAX_CELLS);

@@ -4,17 +4,17 @@
 use egui::{Color32, Ui};
 
 use super::picture::PictureError;
-use crate::interactive::demos::DemosError;
+use gpmds::interactive::demos::DemosError;
 
 /// Everything that can go wrong in the app; each message names what failed and why.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum AppError {
     /// The core refused (bad settings, a file that does not parse, a failed replay...).
     #[error(transparent)]
-    Core(#[from] crate::Error),
+    Core(#[from] gpmds::Error),
     /// A shared link or the stored session could not be read.
     #[error(transparent)]
-    Share(#[from] crate::share::ShareError),
+    Share(#[from] gpmds::share::ShareError),
     /// A demonstrations file could not be used.
     #[error(transparent)]
     Demos(#[from] DemosError),

@@ -11,12 +11,12 @@ use std::path::PathBuf;
 use std::rc::Rc;
 
 use super::messages::AppError;
-use crate::session::Session;
-use crate::share::{ShareError, decode_session, encode_session};
+use gpmds::session::Session;
+use gpmds::share::{ShareError, decode_session, encode_session};
 
 /// Natively, [`FileInbox::open_picker`] reads the file named by this environment variable.
 pub const OPEN_ENV: &str = "GPMDS_OPEN";
-/// Storage key of the autosaved session (a [`crate::share`] link string).
+/// Storage key of the autosaved session (a [`gpmds::share`] link string).
 pub const SESSION_KEY: &str = "gpmds.session";
 /// File types offered by the web picker.
 pub const ACCEPT: &str = ".json,.mat,.csv";
@@ -174,7 +174,7 @@ pub fn session_from_url() -> Option<Result<Session, ShareError>> {
     url_fragment().map(|f| decode_session(&f))
 }
 
-/// Writes `session` into the URL fragment as a [`crate::share`] link. Errors: [`AppError::Io`].
+/// Writes `session` into the URL fragment as a [`gpmds::share`] link. Errors: [`AppError::Io`].
 pub fn session_to_url(session: &Session) -> Result<(), AppError> {
     set_url_fragment(&encode_session(session))
 }
@@ -278,8 +278,8 @@ mod tests {
     }
 
     fn session() -> Session {
-        use crate::demonstration::{DemoParams, TrainingPair};
-        use crate::dynamics::{BaseDynamics, LinearDynamics};
+        use gpmds::demonstration::{DemoParams, TrainingPair};
+        use gpmds::dynamics::{BaseDynamics, LinearDynamics};
         let base = BaseDynamics::Linear(LinearDynamics::planar(1.0, 0.0, [0.0, 0.0]).unwrap());
         let mut s = Session::new(base, Default::default(), DemoParams::default()).unwrap();
         let pairs =

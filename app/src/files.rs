@@ -185,7 +185,7 @@ impl GpmdsApp {
         }
     }
 
-    pub(super) fn start_seds(&mut self, job: crate::Result<SedsJob>) {
+    pub(super) fn start_seds(&mut self, job: gpmds::Result<SedsJob>) {
         match job {
             Ok(job) => {
                 self.jobs.seds = Some(job);

@@ -1,12 +1,11 @@
 //! Headless UI tests: real frames of the app with simulated pointer input (egui_kittest).
-#![cfg(feature = "app")]
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use egui::{Event, Modifiers, PointerButton, Pos2, Vec2, pos2, vec2};
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable as _;
-use gpmds::app::GpmdsApp;
 use gpmds::dynamics::Dynamics as _;
+use gpmds_app::GpmdsApp;
 
 fn harness() -> Harness<'static, GpmdsApp> {
     let mut h = Harness::builder()
@@ -729,7 +728,7 @@ fn the_first_visit_hint_goes_after_the_first_stroke_and_stays_away_next_time() {
 
     let mut storage = MemoryStorage::default();
     eframe::App::save(h.state_mut(), &mut storage);
-    assert_eq!(storage.0.get(gpmds::app::hint::STORAGE_KEY).map(String::as_str), Some("1"));
+    assert_eq!(storage.0.get(gpmds_app::hint::STORAGE_KEY).map(String::as_str), Some("1"));
     let mut again = Harness::builder().with_size(vec2(1200.0, 800.0)).build_ui_state(
         |ui, app: &mut GpmdsApp| app.show(ui, None),
         GpmdsApp::new().with_hint_from(Some(&storage as &dyn eframe::Storage)),

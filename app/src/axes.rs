@@ -8,7 +8,7 @@ use egui::{Align2, Color32, FontId, Painter, Rect, Stroke, pos2};
 
 use super::canvas::screen_of;
 use super::layer::{Layer, PaintCx};
-use crate::geometry;
+use gpmds::geometry;
 
 /// Desired distance between ticks, in screen points.
 const TARGET_SPACING: f64 = 90.0;

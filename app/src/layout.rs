@@ -5,7 +5,7 @@
 use egui::{Color32, Id, Order, Painter, Rect, RichText, Role, Sense, Stroke, Ui, WidgetInfo, pos2, vec2};
 
 use super::controls::{Controls, Mode, examples_section};
-use crate::interactive::status::WidgetRects;
+use gpmds::interactive::status::WidgetRects;
 
 /// Screens narrower than this (points, i.e. CSS pixels on the web) get the toolbar and the drawer.
 pub const NARROW_WIDTH: f32 = 700.0;

@@ -2,7 +2,7 @@
 
 use egui::Ui;
 
-use crate::interactive::status::StatusReport;
+use gpmds::interactive::status::StatusReport;
 
 /// Read-only counters (what a learner may want to know).
 pub fn status_section(ui: &mut Ui, status: &StatusReport) {

@@ -1,6 +1,6 @@
 //! Animated particles flowing along the reshaped field (a fieldplay-like look).
 //!
-//! Each particle is advected with explicit Euler steps on the cached [`GridField`](crate::render::GridField)
+//! Each particle is advected with explicit Euler steps on the cached [`GridField`](gpmds::render::GridField)
 //! (O(1) per step, whatever M is), lives a random number of frames, and is drawn as a short streak
 //! `x -> x - v tau` that fades in and out with its age. Respawn positions come from a small
 //! deterministic xorshift generator, so runs are reproducible.
@@ -8,11 +8,11 @@
 use egui::emath::RectTransform;
 use egui::{Color32, Painter, Shape, Stroke};
 
-use crate::dynamics::Dynamics;
+use gpmds::dynamics::Dynamics;
 
 use super::canvas::screen_of;
 use super::layer::{Layer, PaintCx};
-use crate::geometry;
+use gpmds::geometry;
 
 /// Most particles (density 1).
 pub const MAX_PARTICLES: usize = 4000;
@@ -117,7 +117,7 @@ impl Layer for Particles {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dynamics::LinearDynamics;
+    use gpmds::dynamics::LinearDynamics;
 
     #[test]
     fn particles_stay_inside_and_follow_the_flow() {

@@ -9,11 +9,11 @@ use egui::emath::RectTransform;
 use egui::{Painter, Rect};
 
 use super::controls::DisplaySettings;
-use crate::field::Streamline;
-use crate::geometry;
-use crate::interactive::demos::LoadedDemos;
-use crate::render::{FieldData, GridField};
-use crate::session::Session;
+use gpmds::field::Streamline;
+use gpmds::geometry;
+use gpmds::interactive::demos::LoadedDemos;
+use gpmds::render::{FieldData, GridField};
+use gpmds::session::Session;
 
 /// What every layer sees this frame.
 pub struct PaintCx<'a> {

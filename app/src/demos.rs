@@ -1,11 +1,11 @@
 //! The demonstrations panel (open / feed / clear / learn SEDS, settings, metrics) and the loaded
-//! demonstrations' layer (dots on the canvas); the data side is [`crate::interactive::demos`].
+//! demonstrations' layer (dots on the canvas); the data side is [`gpmds::interactive::demos`].
 
 use egui::{Color32, Ui};
 
 use super::canvas::screen_of;
 use super::layer::{Layer, PaintCx};
-use crate::interactive::demos::{DemosState, Feeder};
+use gpmds::interactive::demos::{DemosState, Feeder};
 
 /// Dot colour of loaded demonstrations.
 const DOT: Color32 = Color32::from_rgb(230, 60, 60);

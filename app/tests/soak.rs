@@ -5,7 +5,6 @@
 //!
 //! `GPMDS_SOAK_EVENTS` (default 10 000) and `GPMDS_SOAK_SEED` (default 1) set the run; a failure
 //! prints the event number and the seed, so it can be replayed.
-#![cfg(feature = "app")]
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use egui::{
@@ -13,9 +12,11 @@ use egui::{
 };
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable as _;
-use gpmds::app::GpmdsApp;
 use gpmds::session::{Operation, Session};
+use gpmds_app::GpmdsApp;
 
+// The shared test support of both crates (seeded RNG and helpers) lives with the core's tests.
+#[path = "../../tests/support/mod.rs"]
 mod support;
 use support::XorShift;
 
@@ -24,7 +25,7 @@ fn pick<'a, T>(rng: &mut XorShift, items: &'a [T]) -> &'a T {
     &items[rng.below(items.len() as u64) as usize]
 }
 
-/// Display layers that only cost frame time here (they are tested in tests/ui.rs and the e2e tests):
+/// Display layers that only cost frame time here (they are tested in app/tests/ui.rs and the e2e tests):
 /// the particles and the convergence map would animate and recompute every frame.
 const LAYERS_OFF: &str = "particles,convergence";
 

@@ -2,15 +2,15 @@
 //! what to recompute. Sliders only produce plain settings; the app hands them to the core, whose
 //! `check()` decides (an invalid combination shows a message and changes nothing).
 
-use crate::dynamics::Preset;
-use crate::model::PruneRule;
-pub use crate::start::{BaseKind, BaseSettings, ModelSliders, app_model_settings, same_bits};
 use egui::{RichText, Ui};
+use gpmds::dynamics::Preset;
+use gpmds::model::PruneRule;
+pub use gpmds::start::{BaseKind, BaseSettings, ModelSliders, app_model_settings, same_bits};
 
 use super::heatmap::HeatLayer;
 use super::layout::record;
 use super::stats;
-use crate::interactive::status::{StatusReport, WidgetRects};
+use gpmds::interactive::status::{StatusReport, WidgetRects};
 
 /// How the canvas draws.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -352,7 +352,7 @@ pub fn panel(ui: &mut Ui, controls: &mut Controls, info: PanelInfo<'_>, rects: &
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dynamics::Dynamics as _;
+    use gpmds::dynamics::Dynamics as _;
 
     #[test]
     fn build_validates_and_places_the_attractor() {

@@ -22,10 +22,10 @@ use super::share_io::FileInbox;
 use super::status::{FrameTimes, StatusReport, WidgetRects};
 use super::trajectories::Trajectory;
 use super::{hint, training};
-use crate::gp::HyperparameterFit;
-use crate::interactive::demos::DemosState;
-use crate::render::RenderCache;
-use crate::session::Session;
+use gpmds::gp::HyperparameterFit;
+use gpmds::interactive::demos::DemosState;
+use gpmds::render::RenderCache;
+use gpmds::session::Session;
 
 /// Where the app publishes its [`StatusReport`] after every frame (read by the web entry's JS hook).
 pub type StatusSink = Rc<RefCell<StatusReport>>;

@@ -1,8 +1,8 @@
-//! Painting streamlines (the render data's, see [`crate::render`]) as polylines with arrowheads.
+//! Painting streamlines (the render data's, see [`gpmds::render`]) as polylines with arrowheads.
 
-use crate::field::Streamline;
 use egui::emath::RectTransform;
 use egui::{Color32, Painter, Pos2, Shape, Stroke, Vec2};
+use gpmds::field::Streamline;
 
 use super::canvas::screen_of;
 use super::layer::{Layer, PaintCx};

@@ -1,4 +1,4 @@
-//! Native and web entry points of the gpmds app (each constructs [`gpmds::app::GpmdsApp`]).
+//! Native and web entry points of the gpmds app (each constructs [`gpmds_app::GpmdsApp`]).
 
 #[cfg(not(target_arch = "wasm32"))]
 fn main() -> eframe::Result {
@@ -18,11 +18,11 @@ fn main() -> eframe::Result {
         "gpmds",
         options,
         Box::new(|cc| {
-            gpmds::app::GpmdsApp::setup_context(&cc.egui_ctx);
+            gpmds_app::GpmdsApp::setup_context(&cc.egui_ctx);
             let bench = std::env::var("GPMDS_BENCH")
                 .ok()
                 .and_then(|v| gpmds::interactive::bench::BenchKind::from_name(&v));
-            let app = gpmds::app::GpmdsApp::new().restore(cc.storage).with_bench(bench);
+            let app = gpmds_app::GpmdsApp::new().restore(cc.storage).with_bench(bench);
             Ok(Box::new(app.with_exit_after(exit_after)))
         }),
     )
@@ -30,5 +30,5 @@ fn main() -> eframe::Result {
 
 #[cfg(target_arch = "wasm32")]
 fn main() {
-    gpmds::app::web::start();
+    gpmds_app::web::start();
 }

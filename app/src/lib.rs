@@ -2,8 +2,9 @@
 //! reshaped flow of a [`Session`], the GP's influence, the demonstrations and launched trajectories.
 //!
 //! Data flows one way per frame: input -> session (samples offered to the GP at once) -> render data
-//! (cached on the model revision and the view, see [`render`]) -> painter. This is the only module
-//! tree, besides `src/main.rs`, that names egui.
+//! (cached on the model revision and the view, see [`gpmds::render`]) -> painter. This crate (with its
+//! binary, `src/main.rs`) is the only code that names egui; it reaches the core `gpmds` only
+//! through the core's public items.
 
 mod axes;
 pub mod canvas;
@@ -38,20 +39,15 @@ pub mod web;
 pub mod demos;
 pub mod share_io;
 
-use crate::demonstration::DemoParams;
-use crate::dynamics::{BaseDynamics, Dynamics as _, LinearDynamics};
-use crate::gp::{FitParams, HyperparameterFit};
-use crate::model::GpMds;
-use crate::seds::SedsParams;
-use crate::session::{Offered, Operation, PenStroke, Session, UndoStart};
 use egui::emath::RectTransform;
 use egui::{Align2, FontId, Key, Modifiers, Pos2, Rect, Ui};
+use gpmds::demonstration::DemoParams;
+use gpmds::dynamics::{BaseDynamics, Dynamics as _, LinearDynamics};
+use gpmds::gp::{FitParams, HyperparameterFit};
+use gpmds::model::GpMds;
+use gpmds::seds::SedsParams;
+use gpmds::session::{Offered, Operation, PenStroke, Session, UndoStart};
 
-use crate::clock;
-use crate::geometry;
-use crate::interactive::bench_script::Action;
-use crate::interactive::{bench, examples, exit_after, frame_parts, params_change, seds_job, status};
-use crate::render::FieldKey;
 use bench::{Bench, BenchKind, BenchStep};
 use canvas::{Sample, screen_of};
 use controls::{Changes, Controls, FitProgress, Mode, ModelSliders, PanelInfo, app_model_settings};
@@ -59,6 +55,11 @@ use convergence::ConvergenceLayer;
 use demos::Demos;
 use files::{SEDS_LEARNED, SessionAction, session_section};
 use frame_parts::{FrameParts, Lap};
+use gpmds::clock;
+use gpmds::geometry;
+use gpmds::interactive::bench_script::Action;
+use gpmds::interactive::{bench, examples, exit_after, frame_parts, params_change, seds_job, status};
+use gpmds::render::FieldKey;
 use layer::{Layer, PaintCx};
 use legend::Attractor;
 pub use messages::{AppError, Messages};
@@ -70,9 +71,9 @@ use streamlines::{BaseFlow, Flow};
 use strokes::Strokes;
 use trajectories::{MAX_TRAJECTORIES, Trajectory};
 
-use crate::interactive::demos::DemosState;
 use demos::DemosAction;
 use exit_after::ExitAfter;
+use gpmds::interactive::demos::DemosState;
 use seds_job::{JobState, SedsJob};
 
 pub use heatmap::HeatLayer;
@@ -215,7 +216,7 @@ impl GpmdsApp {
     }
 
     /// The convergence layer's last finished map, if any.
-    pub fn convergence_map(&self) -> Option<&crate::convergence::ConvergenceMap> {
+    pub fn convergence_map(&self) -> Option<&gpmds::convergence::ConvergenceMap> {
         self.layers.convergence.map()
     }
 

@@ -4,8 +4,8 @@
 use egui::emath::RectTransform;
 use egui::{Color32, Painter, Pos2, Shape, Stroke};
 
-use crate::dynamics::Dynamics;
-use crate::integrate::{Method, RolloutParams, rollout};
+use gpmds::dynamics::Dynamics;
+use gpmds::integrate::{Method, RolloutParams, rollout};
 
 use super::canvas::screen_of;
 use super::layer::{Layer, PaintCx};
@@ -95,7 +95,7 @@ impl Layer for Vec<Trajectory> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dynamics::LinearDynamics;
+    use gpmds::dynamics::LinearDynamics;
 
     #[test]
     fn launch_reaches_the_attractor_and_the_dot_moves_in_time() {

@@ -9,7 +9,7 @@ use egui::emath::RectTransform;
 use egui::{Event, PointerButton, Pos2, Rect, Response, Sense, Ui, Vec2};
 
 use super::convert::{to_pos2, to_world};
-use crate::geometry;
+use gpmds::geometry;
 
 /// Smallest and largest scale (points per world unit) the view allows; keeps f32 screen maths exact
 /// enough and the streamline density bounded.

@@ -6,7 +6,7 @@
 use egui::emath::RectTransform;
 use egui::{Color32, ColorImage, Painter, Rect, TextureHandle, TextureOptions, pos2};
 
-use crate::model::ModulationGrid;
+use gpmds::model::ModulationGrid;
 
 use super::canvas::screen_of;
 use super::colormap::{copper_overlay, diverging_overlay};

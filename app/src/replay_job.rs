@@ -3,18 +3,18 @@
 //!
 //! The canvas shows a preview meanwhile where one exists (for a new base: the current corrections over
 //! it, `GpMds::preview_base`), else the session's current model, until the replay is installed
-//! (`crate::session::Replay`: bit for bit the blocking result). A replay costs the sum of the
+//! (`gpmds::session::Replay`: bit for bit the blocking result). A replay costs the sum of the
 //! history's adds, about M^3 / 3 multiply-adds at M points (half a second and more in the browser at
 //! M = 1000), so it gets [`FRAME_BUDGET_MS`] per frame.
 
 use egui::{Align2, Ui};
 
-use crate::error::Result;
-use crate::model::GpMds;
-use crate::session::{Replay, Session};
+use gpmds::error::Result;
+use gpmds::model::GpMds;
+use gpmds::session::{Replay, Session};
 
 use super::controls::BaseSettings;
-use crate::clock;
+use gpmds::clock;
 
 /// Histories with fewer offered samples replay at once. The replay's cost is the history's (every
 /// sample offered again), not the current model's: undoing a clear of M = 1000 starts from M = 0.

@@ -1,6 +1,6 @@
 //! f32 (egui's screen and paint types) <-> f64 (the core's world coordinates).
 //!
-//! World points live in `[f64; 2]` everywhere outside `src/app`. egui works in `f32`; these two helpers
+//! World points live in `[f64; 2]` everywhere outside this crate. egui works in `f32`; these two helpers
 //! are the only place the precision changes. Both are O(1); the f64 -> f32 cast rounds to nearest and
 //! saturates to +-inf past `f32::MAX`, which the view never produces (it clamps its zoom).
 

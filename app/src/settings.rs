@@ -86,7 +86,7 @@ impl GpmdsApp {
     }
 
     /// Shows why `settings` were refused and puts the sliders back to the model's.
-    pub(super) fn settings_refused(&mut self, e: crate::Error) {
+    pub(super) fn settings_refused(&mut self, e: gpmds::Error) {
         self.messages.fail(AppError::from(e).context("settings not applied"));
         self.controls.model = ModelSliders::from_settings(self.doc.session.model().settings());
     }
@@ -142,8 +142,8 @@ impl GpmdsApp {
 
     /// Applies `settings` except the GP hyperparameters now and starts the live change of those: the
     /// preview is drawn from this frame on, the exact refactor runs in [`Self::step_params_change`].
-    pub(super) fn start_params_change(&mut self, settings: crate::model::ModelSettings) {
-        let others = crate::model::ModelSettings { gp: self.doc.session.model().settings().gp, ..settings };
+    pub(super) fn start_params_change(&mut self, settings: gpmds::model::ModelSettings) {
+        let others = gpmds::model::ModelSettings { gp: self.doc.session.model().settings().gp, ..settings };
         let started = self
             .doc
             .session
@@ -170,7 +170,7 @@ impl GpmdsApp {
                     Ok(true) => Ok(()),
                     // The model changed under the job: apply the parameters directly.
                     Ok(false) => {
-                        let settings = crate::model::ModelSettings {
+                        let settings = gpmds::model::ModelSettings {
                             gp: params,
                             ..*self.doc.session.model().settings()
                         };

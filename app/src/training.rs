@@ -7,7 +7,7 @@ use egui::{
     TextureOptions, pos2, vec2,
 };
 
-use crate::session::{PointRecord, Session};
+use gpmds::session::{PointRecord, Session};
 
 use super::canvas::screen_of;
 use super::layer::{Layer, PaintCx};

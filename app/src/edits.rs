@@ -71,7 +71,7 @@ impl GpmdsApp {
     }
 
     /// Follows up an undo the session started: done, or a replay to step over frames.
-    pub(super) fn undo_started(&mut self, start: crate::Result<UndoStart>) {
+    pub(super) fn undo_started(&mut self, start: gpmds::Result<UndoStart>) {
         match start {
             Ok(UndoStart::Done) => self.undone(),
             Ok(UndoStart::Replay(replay)) => {

@@ -7,7 +7,7 @@ use super::canvas::screen_of;
 use super::convert;
 use super::layer::{Layer, PaintCx};
 use super::palette;
-use crate::session::PenStroke;
+use gpmds::session::PenStroke;
 
 /// The strokes layer.
 pub struct Strokes;
