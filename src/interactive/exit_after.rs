@@ -1,5 +1,5 @@
 //! Scripted native runs that close themselves: with `GPMDS_EXIT_AFTER_FRAMES=N` (read by
-//! `src/main.rs`) the app closes its window once it has drawn `N` frames and the drawing bench
+//! `app/src/main.rs`) the app closes its window once it has drawn `N` frames and the drawing bench
 //! (`GPMDS_BENCH=draw`), if running, is done. It then prints the final [`StatusReport`] as one JSON
 //! line on stderr, after [`STATUS_PREFIX`], so a script can check what the app did
 //! (`scripts/smoke-native`). Until then it requests a repaint every frame, so a still scene keeps

@@ -15,7 +15,7 @@ import { serveDir } from './lib/server.mjs';
 const ROOT = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
 const DIST = path.join(ROOT, 'dist');
 const ARTIFACTS = path.join(ROOT, 'test-artifacts');
-// The side panel is 290 points wide (src/app/layout.rs: PANEL_WIDTH); right of it is the canvas.
+// The side panel is 290 points wide (app/src/layout.rs: PANEL_WIDTH); right of it is the canvas.
 const CANVAS = { left: 300, top: 10, right: VIEWPORT.width - 10, bottom: VIEWPORT.height - 10 };
 
 let server, context, page, profile;
