@@ -2,7 +2,7 @@
 //!
 //! World coordinates are `[f64; 2]` with y pointing up; screen coordinates are egui points with y
 //! pointing down. [`View`] owns the mapping (a centre and a scale in points per world unit) and hands
-//! out an [`emath::RectTransform`] world -> screen whose source rectangle is flipped in y, plus its
+//! out an [`egui::emath::RectTransform`] world -> screen whose source rectangle is flipped in y, plus its
 //! inverse. Strokes are recorded in world coordinates, so panning or zooming never moves them.
 
 use egui::emath::RectTransform;

@@ -126,7 +126,7 @@ pub struct StatusReport {
     pub replay: Option<(usize, usize)>,
     /// The scripted benchmark (`?bench=draw`), when running or done.
     pub bench: Option<BenchReport>,
-    /// The screen is narrow (below [`super::layout::NARROW_WIDTH`] points): toolbar and drawer
+    /// The screen is narrow (below the app's `NARROW_WIDTH` points, app/src/layout.rs): toolbar and drawer
     /// instead of the side panel.
     pub narrow: bool,
     /// The drawer (narrow screens) is open.
