@@ -2,14 +2,14 @@
 //!
 //! World coordinates are `[f64; 2]` with y pointing up; screen coordinates are egui points with y
 //! pointing down. [`View`] owns the mapping (a centre and a scale in points per world unit) and hands
-//! out an [`emath::RectTransform`] world -> screen whose source rectangle is flipped in y, plus its
+//! out an [`egui::emath::RectTransform`] world -> screen whose source rectangle is flipped in y, plus its
 //! inverse. Strokes are recorded in world coordinates, so panning or zooming never moves them.
 
 use egui::emath::RectTransform;
 use egui::{Event, PointerButton, Pos2, Rect, Response, Sense, Ui, Vec2};
 
 use super::convert::{to_pos2, to_world};
-use crate::geometry;
+use gpmds::geometry;
 
 /// Smallest and largest scale (points per world unit) the view allows; keeps f32 screen maths exact
 /// enough and the streamline density bounded.
