@@ -142,7 +142,7 @@ fn within(budget_ms: Option<f64>) -> impl FnMut() -> bool {
     let mut asks = 0u32;
     move || {
         asks = asks.wrapping_add(1);
-        budget_ms.is_none_or(|ms| asks % 16 != 0 || clock::now_ms() - t0 < ms)
+        budget_ms.is_none_or(|ms| !asks.is_multiple_of(16) || clock::now_ms() - t0 < ms)
     }
 }
 
