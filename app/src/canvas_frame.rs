@@ -162,7 +162,7 @@ impl GpmdsApp {
         // A frame that rebuilt the field has had its share of work: the convergence pass (restarted
         // by the rebuild) goes on in the next one.
         let converging = display.convergence
-            && (rebuilt && !self.doc.session.stroke_active()
+            && ((rebuilt && !self.doc.session.stroke_active())
                 || field.is_some_and(|field| {
                     self.layers.convergence.frame(
                         stamp,

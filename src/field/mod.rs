@@ -282,7 +282,8 @@ impl StreamlineBuild {
 
     /// Whether the build is finished.
     pub fn is_done(&self) -> bool {
-        self.state.stage == Stage::Done && self.state.current.is_none() && self.state.queue.is_empty()
+        // `run` reaches `Done` only with the queue drained.
+        self.state.stage == Stage::Done
     }
 
     /// The lines so far (all of them once finished).
@@ -298,16 +299,19 @@ impl StreamlineBuild {
 
 /// Where a build stands between the seeds of [`evenly_spaced_streamlines`]: the given seeds in order,
 /// then the cell centres (row-major), each followed by draining the queue.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Stage {
-    /// Nothing done yet.
-    #[default]
-    Start,
     /// The next given seed to try.
     Seeds(usize),
     /// The next cell centre to try.
     Cells(usize),
     Done,
+}
+
+impl Default for Stage {
+    fn default() -> Self {
+        Self::Seeds(0)
+    }
 }
 
 /// One binned point of an accepted (or growing) line.
@@ -451,7 +455,6 @@ impl<'a, D: Dynamics + ?Sized> Spacing<'a, D> {
             }
             let cells = self.s.ncx * self.s.ncy;
             match self.s.stage {
-                Stage::Start => self.s.stage = Stage::Seeds(0),
                 Stage::Seeds(k) => match seeds.get(k) {
                     Some(&seed) => {
                         self.s.stage = Stage::Seeds(k + 1);

@@ -206,11 +206,9 @@ impl RenderCache {
         let tracing = self.tracing.is_some();
         let (up_to_date, respace) = match &self.data {
             Some(d) if fits(d) && d.key == key => (true, false),
-            // Lines still traced: a new revision waits for them, then respaces from them.
-            Some(d) if fits(d) && FieldKey { revision: key.revision, ..d.key } == key && tracing => {
-                (true, false)
-            }
-            Some(d) if fits(d) && FieldKey { revision: key.revision, ..d.key } == key => (false, true),
+            // Only the revision moved: respace, unless lines are still traced (then the new
+            // revision waits for them, and respaces from them after).
+            Some(d) if fits(d) && FieldKey { revision: key.revision, ..d.key } == key => (tracing, !tracing),
             _ => (false, false),
         };
         self.rebuilt_last = !up_to_date;
