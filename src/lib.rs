@@ -23,6 +23,7 @@
 //! ## Layers
 //! * numerics: [`kernel`], [`cholesky`] (packed, growable factor), [`gp`] (incremental GP, likelihood,
 //!   hyperparameter fit, grid evaluation), [`spatial`] (cut-off index);
+//! * 3-D views: [`surface`] (iso-surfaces of a field on a 3-D grid by marching tetrahedra, cut by a plane);
 //! * GP-MDS: [`modulation`], [`selection`], [`guards`], [`model`] ([`model::GpMds`] implements
 //!   [`dynamics::Dynamics`] with the reshaped flow), [`session`] (strokes, undo/redo, save/load), [`share`] (sessions as links), [`io`];
 //! * demonstrations and data: [`demonstration`] (pen samples to `(x, xdot)`), [`recorded`], [`lasa`],
@@ -100,5 +101,6 @@ pub mod share;
 pub mod spatial;
 pub mod stability;
 pub mod start;
+pub mod surface;
 
 pub use error::{Error, Result};
