@@ -23,7 +23,8 @@
 //! ## Layers
 //! * numerics: [`kernel`], [`cholesky`] (packed, growable factor), [`gp`] (incremental GP, likelihood,
 //!   hyperparameter fit, grid evaluation), [`spatial`] (cut-off index);
-//! * 3-D views: [`surface`] (iso-surfaces of a field on a 3-D grid by marching tetrahedra, cut by a plane);
+//! * 3-D views: [`surface`] (iso-surfaces of a field on a 3-D grid by marching tetrahedra, cut by a plane),
+//!   [`scene3d`] (orbit camera, trajectories and the influence surface of a 3-D model, the seed's Fig. 1);
 //! * GP-MDS: [`modulation`], [`selection`], [`guards`], [`model`] ([`model::GpMds`] implements
 //!   [`dynamics::Dynamics`] with the reshaped flow), [`session`] (strokes, undo/redo, save/load), [`share`] (sessions as links), [`io`];
 //! * demonstrations and data: [`demonstration`] (pen samples to `(x, xdot)`), [`recorded`], [`lasa`],
@@ -94,6 +95,7 @@ pub mod modulation;
 pub mod recorded;
 pub mod render;
 pub mod scaling;
+pub mod scene3d;
 pub mod seds;
 pub mod selection;
 pub mod session;

@@ -107,6 +107,8 @@ pub struct Changes {
     pub example: Option<usize>,
     /// "Save picture" was pressed.
     pub picture: bool,
+    /// "3-D" was pressed (show the 3-D view).
+    pub view3d: bool,
 }
 
 /// Progress of a running hyperparameter fit, for display.
@@ -319,6 +321,9 @@ pub fn panel(ui: &mut Ui, controls: &mut Controls, info: PanelInfo<'_>, rects: &
         let (chosen, menu) = examples_section(ui, info.examples);
         changes.example = chosen;
         record(rects, info.prefix, "examples", &menu);
+        let view3d = ui.button("3-D").on_hover_text("The 3-D view: the seed's Fig. 1, strokes on a plane");
+        record(rects, info.prefix, "view_3d", &view3d);
+        changes.view3d = view3d.clicked();
     });
     ui.label(RichText::new("Draw corrections; the flow bends under the pen").weak());
     ui.separator();

@@ -44,6 +44,12 @@ impl GpmdsApp {
 
     /// Undoes the last stroke (or deletion / clear).
     pub fn undo(&mut self) {
+        if self.layout.view == ViewKind::Spatial {
+            if let Err(e) = self.space.undo() {
+                self.messages.fail(e);
+            }
+            return;
+        }
         if self.doc.session.stroke_active() {
             self.end_stroke();
         }
@@ -91,6 +97,12 @@ impl GpmdsApp {
     /// Redoes the last undone operation (spread over frames in a large model: a stroke's redo offers
     /// every one of its samples again).
     pub fn redo(&mut self) {
+        if self.layout.view == ViewKind::Spatial {
+            if let Err(e) = self.space.redo() {
+                self.messages.fail(e);
+            }
+            return;
+        }
         self.settle_replay();
         if self.replays_live() {
             if let Some(replay) = self.doc.session.begin_redo() {

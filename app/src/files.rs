@@ -2,6 +2,7 @@
 //! demonstrations, SEDS, the saved picture.
 
 use super::*;
+use gpmds::demo_csv::{CsvDemos, parse_csv_bytes};
 
 impl GpmdsApp {
     /// Loads example `index` of [`examples::all`] (replaces the session). Unknown index: no change.
@@ -28,6 +29,7 @@ impl GpmdsApp {
             session.end_stroke();
         }
         self.doc.session = session;
+        self.layout.view = ViewKind::Planar;
         self.controls.base = ex.base;
         self.doc.applied_base = ex.base;
         self.layers.trajectories.clear();
@@ -63,6 +65,16 @@ impl GpmdsApp {
                 }
                 Err(e) => self.messages.fail(e.context(format!("{name} not loaded"))),
             }
+        } else if let Ok(demos @ CsvDemos::Spatial(_)) = parse_csv_bytes(bytes) {
+            match self.space.load_demos(&demos) {
+                Ok(()) => {
+                    self.layout.view = ViewKind::Spatial;
+                    self.messages
+                        .set_note(Some(format!("loaded {name}: {} demonstrations in 3-D", demos.len())));
+                    self.messages.clear_error();
+                }
+                Err(e) => self.messages.fail(e.context(format!("{name} not loaded"))),
+            }
         } else {
             match self.io.data.load(name, bytes) {
                 Ok(()) => {
@@ -88,7 +100,15 @@ impl GpmdsApp {
 
     /// Replaces the session (a loaded file, a link or storage); loaded strokes are drawn through
     /// their training positions.
+    /// A 3-D session goes to the 3-D view, which is then shown.
     pub fn replace_session(&mut self, session: Session) {
+        if session.model().base().dim() == 3 {
+            self.space.install(session);
+            self.layout.view = ViewKind::Spatial;
+            self.messages.clear_error();
+            return;
+        }
+        self.layout.view = ViewKind::Planar;
         self.controls.model = ModelSliders::from_settings(session.model().settings());
         self.doc.session = session;
         self.layers.trajectories.clear();
@@ -140,14 +160,14 @@ impl GpmdsApp {
 
     pub(super) fn session_actions(&mut self, action: SessionAction, attractor: [f64; 2]) {
         if action.save {
-            match share_io::download("gpmds-session.json", self.doc.session.to_json().as_bytes()) {
+            match share_io::download("gpmds-session.json", self.shown_session().to_json().as_bytes()) {
                 Ok(Some(path)) => self.messages.set_note(Some(format!("saved {}", path.display()))),
                 Ok(None) => self.messages.set_note(Some("session downloaded".to_owned())),
                 Err(e) => self.messages.fail(e.context("not saved")),
             }
         }
         if action.share {
-            match share_io::session_to_url(&self.doc.session) {
+            match share_io::session_to_url(self.shown_session()) {
                 Ok(()) => {
                     self.messages.set_note(Some("link to this session is now in the address bar".to_owned()))
                 }
@@ -269,7 +289,8 @@ const SEDS_BUDGET_MS: f64 = 8.0;
 pub(super) const SEDS_LEARNED: &str = "SEDS learned: the flow follows the demonstrations; draw corrections";
 
 /// Save / share the session and learn the original dynamics from the drawn strokes (SEDS).
-pub(super) fn session_section(ui: &mut Ui, seds_running: bool) -> SessionAction {
+/// `seds_running` is `None` in the 3-D view (SEDS is learned from 2-D strokes only: its row is hidden).
+pub(super) fn session_section(ui: &mut Ui, seds_running: Option<bool>) -> SessionAction {
     let mut action = SessionAction::default();
     ui.heading("Session");
     ui.horizontal(|ui| {
@@ -280,6 +301,7 @@ pub(super) fn session_section(ui: &mut Ui, seds_running: bool) -> SessionAction 
         action.share =
             ui.button("Share link").on_hover_text("Put the whole session into the page's URL").clicked();
     });
+    let Some(seds_running) = seds_running else { return action };
     ui.horizontal(|ui| {
         action.seds_from_strokes = ui
             .add_enabled(!seds_running, egui::Button::new("SEDS from strokes"))

@@ -50,8 +50,12 @@ impl GpmdsApp {
         self.keyboard(ui);
         // No fill: the canvas background is the clear colour (see `clear_color`), which saves the
         // renderer one blended quad over the whole canvas every frame.
-        egui::CentralPanel::default().frame(egui::Frame::NONE).show(ui, |ui| {
-            self.canvas_ui(ui);
+        egui::CentralPanel::default().frame(egui::Frame::NONE).show(ui, |ui| match self.layout.view {
+            ViewKind::Planar => self.canvas_ui(ui),
+            ViewKind::Spatial => {
+                self.canvas.rect = Some(ui.max_rect());
+                self.space.show(ui, cpu_ms, &mut self.messages, &mut self.layout.widgets);
+            }
         });
         if self.controls.help && !self.io.picture.busy() {
             let mut open = true;
@@ -190,6 +194,8 @@ impl GpmdsApp {
             view: [self.canvas.view.center[0], self.canvas.view.center[1], self.canvas.view.scale],
             pictures: self.io.pictures,
             widgets: std::mem::take(&mut self.layout.widgets),
+            space: self.layout.view.name(),
+            spatial: (self.layout.view == ViewKind::Spatial).then(|| self.space.status()),
         };
         if let Some(sink) = &self.probe.sink
             && let Ok(mut slot) = sink.try_borrow_mut()

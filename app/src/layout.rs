@@ -55,7 +55,7 @@ pub fn toolbar(
     drawer_open: bool,
     history: (usize, usize),
     examples: &[&'static str],
-    rects: &mut WidgetRects,
+    (rects, planar): (&mut WidgetRects, bool),
 ) -> ToolbarAction {
     let mut action = ToolbarAction::default();
     touch_spacing(ui);
@@ -64,10 +64,13 @@ pub fn toolbar(
             .on_hover_text("All settings, demonstrations and the session");
         record(rects, "", "menu", &menu);
         action.menu = menu.clicked();
-        let draw = ui.selectable_value(&mut controls.mode, Mode::Draw, "Draw");
-        record(rects, "", "mode_draw", &draw);
-        let launch = ui.selectable_value(&mut controls.mode, Mode::Launch, "Launch");
-        record(rects, "", "mode_launch", &launch);
+        // The 2-D canvas's modes; the 3-D view has its own tools on the view.
+        if planar {
+            let draw = ui.selectable_value(&mut controls.mode, Mode::Draw, "Draw");
+            record(rects, "", "mode_draw", &draw);
+            let launch = ui.selectable_value(&mut controls.mode, Mode::Launch, "Launch");
+            record(rects, "", "mode_launch", &launch);
+        }
         let undo = ui.add_enabled(history.0 > 0, egui::Button::new("Undo"));
         record(rects, "", "undo", &undo);
         action.undo = undo.clicked();

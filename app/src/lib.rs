@@ -33,6 +33,7 @@ mod streamlines;
 mod strokes;
 mod training;
 mod trajectories;
+pub mod view3d;
 #[cfg(target_arch = "wasm32")]
 pub mod web;
 // Demonstrations, sharing and SEDS jobs (wt-appio).
@@ -70,6 +71,7 @@ use status::{StatusReport, WidgetRects};
 use streamlines::{BaseFlow, Flow};
 use strokes::Strokes;
 use trajectories::{MAX_TRAJECTORIES, Trajectory};
+use view3d::{Space, ViewKind};
 
 use demos::DemosAction;
 use exit_after::ExitAfter;
@@ -109,6 +111,8 @@ pub struct GpmdsApp {
     probe: Probe,
     io: Io,
     messages: Messages,
+    /// The 3-D view and its own session.
+    space: Space,
 }
 
 impl Default for GpmdsApp {
@@ -125,6 +129,13 @@ fn default_session(base: &controls::BaseSettings) -> Session {
         BaseDynamics::Linear(LinearDynamics::planar(1.0, 0.0, [0.0, 0.0]).expect("constant stable system"))
     });
     Session::new(base, app_model_settings(), DemoParams::default()).expect("constant valid settings")
+}
+
+/// The starting 3-D view (an empty session over the Fig. 1 base). Its settings are constants (tested
+/// in the core), so failing here is a programming error, not a user-reachable path.
+#[allow(clippy::expect_used)]
+fn default_space() -> Space {
+    Space::new().expect("constant valid 3-D session")
 }
 
 impl GpmdsApp {
@@ -150,6 +161,7 @@ impl GpmdsApp {
             probe: Probe::default(),
             io: Io::default(),
             messages: Messages::default(),
+            space: default_space(),
         }
     }
 
@@ -233,6 +245,62 @@ impl GpmdsApp {
         self
     }
 
+    /// Shows the 3-D view with the seed's Fig. 1 example loaded (`?example=fig1`).
+    pub fn with_fig1(mut self) -> Self {
+        self.load_fig1();
+        self.doc.persist = false;
+        self
+    }
+
+    /// Runs the 3-D orbit benchmark (`?bench=orbit`) in the 3-D view.
+    pub fn with_orbit_bench(mut self) -> Self {
+        match self.space.start_orbit_bench() {
+            Ok(()) => self.layout.view = ViewKind::Spatial,
+            Err(e) => self.messages.fail(e),
+        }
+        self.doc.persist = false;
+        self
+    }
+
+    /// Loads the Fig. 1 example into the 3-D view and shows it.
+    pub fn load_fig1(&mut self) {
+        match self.space.load_fig1() {
+            Ok(()) => {
+                self.layout.view = ViewKind::Spatial;
+                self.messages.clear_error();
+            }
+            Err(e) => self.messages.fail(e),
+        }
+    }
+
+    /// Which view is shown.
+    pub fn view_kind(&self) -> ViewKind {
+        self.layout.view
+    }
+
+    /// Shows the 2-D canvas or the 3-D view.
+    pub fn set_view_kind(&mut self, view: ViewKind) {
+        self.layout.view = view;
+    }
+
+    /// The 3-D view (its session, camera and scene).
+    pub fn space(&self) -> &Space {
+        &self.space
+    }
+
+    /// The 3-D view, to change its tool, plane or slice (as its panel does).
+    pub fn space_mut(&mut self) -> &mut Space {
+        &mut self.space
+    }
+
+    /// The session of the view shown (what Save, Share and storage write).
+    fn shown_session(&self) -> &Session {
+        match self.layout.view {
+            ViewKind::Planar => &self.doc.session,
+            ViewKind::Spatial => self.space.session(),
+        }
+    }
+
     /// Style shared by the native and web entries: dark theme.
     pub fn setup_context(ctx: &egui::Context) {
         ctx.set_theme(egui::Theme::Dark);
@@ -290,6 +358,14 @@ impl GpmdsApp {
     fn fingerprint(&self) -> u64 {
         self.doc.session.model().revision() + (self.doc.epoch << 32)
     }
+
+    /// [`Self::fingerprint`] of the view shown (what storage keys on).
+    fn shown_fingerprint(&self) -> u64 {
+        match self.layout.view {
+            ViewKind::Planar => self.fingerprint(),
+            ViewKind::Spatial => self.space.fingerprint() ^ (1 << 63),
+        }
+    }
 }
 
 impl eframe::App for GpmdsApp {
@@ -305,10 +381,10 @@ impl eframe::App for GpmdsApp {
     /// Persists the session (as its share link) whenever it changed since the last save.
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
         self.layers.hint.save(storage);
-        let fingerprint = self.fingerprint();
+        let fingerprint = self.shown_fingerprint();
         // Scripted pages (benchmark, examples) never overwrite the user's saved session.
         if self.doc.persist && self.doc.saved_rev != Some(fingerprint) {
-            share_io::save_session(storage, &self.doc.session);
+            share_io::save_session(storage, self.shown_session());
             self.doc.saved_rev = Some(fingerprint);
         }
     }

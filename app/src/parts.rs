@@ -69,6 +69,8 @@ pub struct Layout {
     pub legend_open: bool,
     /// Widget rectangles of this frame (published in the status).
     pub widgets: WidgetRects,
+    /// The 2-D canvas or the 3-D view.
+    pub view: super::view3d::ViewKind,
 }
 
 /// Wall time a frame gives to tracing streamlines (ms). Over a learned SEDS base the whole view's lines

@@ -31,6 +31,9 @@ impl GpmdsApp {
             self.load_example(i);
             self.layout.drawer_open = false;
         }
+        if changes.view3d {
+            self.show_space();
+        }
         if changes.picture && !self.io.picture.busy() {
             self.io.picture = picture::PictureJob::Requested;
         }
@@ -300,9 +303,11 @@ impl GpmdsApp {
         info: PanelInfo<'_>,
         rects: &mut WidgetRects,
     ) -> (Changes, DemosAction, SessionAction) {
-        let history = info.history;
+        let planar = self.layout.view == ViewKind::Planar;
+        let history = if planar { info.history } else { self.space.history() };
         let bar = egui::Panel::top("toolbar").show(ui, |ui| {
-            layout::toolbar(ui, &mut self.controls, self.layout.drawer_open, history, info.examples, rects)
+            let open = self.layout.drawer_open;
+            layout::toolbar(ui, &mut self.controls, open, history, info.examples, (rects, planar))
         });
         let (tools, top) = (bar.inner, bar.response.rect.bottom());
         let screen = ui.max_rect();
@@ -340,12 +345,59 @@ impl GpmdsApp {
         rects: &mut WidgetRects,
     ) -> (Changes, DemosAction, SessionAction) {
         let seds_running = self.jobs.seds.is_some();
+        if self.layout.view == ViewKind::Spatial {
+            let asked = view3d::panel(ui, &mut self.space, (rects, info.prefix));
+            self.apply_space(asked, ui.ctx());
+            ui.separator();
+            let session = session_section(ui, None);
+            self.messages.show(ui);
+            return (Changes::default(), DemosAction::default(), session);
+        }
         let changes = controls::panel(ui, &mut self.controls, info, rects);
         ui.separator();
         let data = demos::demos_panel(ui, &mut self.io.data);
         ui.separator();
-        let session = session_section(ui, seds_running);
+        let session = session_section(ui, Some(seds_running));
         self.messages.show(ui);
         (changes, data, session)
+    }
+
+    /// Shows the 3-D view; the first time, with the Fig. 1 example (an empty 3-D view says little).
+    pub(super) fn show_space(&mut self) {
+        let untouched = self.space.session().points().is_empty() && self.space.history() == (0, 0);
+        if untouched {
+            self.load_fig1();
+        }
+        self.layout.view = ViewKind::Spatial;
+        self.layout.drawer_open = false;
+    }
+
+    /// Carries out what the 3-D panel asked for.
+    fn apply_space(&mut self, asked: view3d::SpaceChanges, ctx: &egui::Context) {
+        if asked.fig1 {
+            self.load_fig1();
+        }
+        let edits = [
+            (asked.undo, Space::undo as fn(&mut Space) -> Result<(), AppError>),
+            (asked.redo, Space::redo),
+            (asked.clear, Space::clear),
+        ];
+        for (pressed, edit) in edits {
+            if pressed && let Err(e) = edit(&mut self.space) {
+                self.messages.fail(e);
+            }
+        }
+        if asked.clear_launched {
+            self.space.clear_launched();
+        }
+        if asked.reset_camera {
+            self.space.reset_camera();
+        }
+        if asked.open {
+            self.io.inbox.open_picker(ctx);
+        }
+        if asked.planar {
+            self.layout.view = ViewKind::Planar;
+        }
     }
 }

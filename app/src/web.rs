@@ -90,9 +90,14 @@ async fn start_on_canvas(runner: &eframe::WebRunner, sink: StatusSink) -> Result
             Box::new(move |cc| {
                 GpmdsApp::setup_context(&cc.egui_ctx);
                 let (bench, example) = (bench_requested(), example_requested());
+                let fig1 = query_value("example").as_deref() == Some("fig1");
+                let orbit = query_value("bench").as_deref() == Some("orbit");
                 let app = GpmdsApp::new().with_status_sink(sink).with_hint_from(cc.storage);
                 // A scripted page (benchmark, example) starts from its own state, not the saved one.
-                let app = if bench.is_some() || example.is_some() { app } else { app.restore(cc.storage) };
+                let scripted = bench.is_some() || example.is_some() || fig1 || orbit;
+                let app = if scripted { app } else { app.restore(cc.storage) };
+                let app = if fig1 { app.with_fig1() } else { app };
+                let app = if orbit { app.with_orbit_bench() } else { app };
                 let off = query_value("off").unwrap_or_default();
                 Ok(Box::new(app.with_bench(bench).with_example(example).with_layers_off(&off)))
             }),
@@ -106,7 +111,7 @@ fn bench_requested() -> Option<BenchKind> {
     BenchKind::from_name(&query_value("bench")?)
 }
 
-/// The example the URL asks for (`?example=N`, 0-based), if any.
+/// The 2-D example the URL asks for (`?example=N`, 0-based), if any (`?example=fig1` is the 3-D one).
 fn example_requested() -> Option<usize> {
     query_value("example")?.parse().ok()
 }

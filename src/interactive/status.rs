@@ -152,6 +152,10 @@ pub struct StatusReport {
     /// Where the main controls were drawn this frame (points, `[x0, y0, x1, y1]`), by name: the browser
     /// tests tap them there. Drawer entries are prefixed `drawer.`.
     pub widgets: WidgetRects,
+    /// The view shown: `"2d"` (the canvas, which the fields above describe) or `"3d"`.
+    pub space: &'static str,
+    /// The 3-D view (camera, its session's counts, trajectories and surface) while it is shown.
+    pub spatial: Option<crate::scene3d::SpatialReport>,
 }
 
 /// Screen rectangles of named controls, see [`StatusReport::widgets`].
