@@ -3,6 +3,7 @@
 //! Everything GP-MDS reshapes implements [`Dynamics`]; the serialisable choice of base system is
 //! [`BaseDynamics`].
 
+use glam::DVec2;
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
@@ -139,21 +140,21 @@ impl Preset {
     }
 
     /// Turning angle alpha(x) for offset `e = x - x*` (radians, |alpha| <= 80°).
-    fn turning_angle(self, e: [f64; 2]) -> f64 {
-        let r = (e[0] * e[0] + e[1] * e[1]).sqrt();
+    fn turning_angle(self, e: DVec2) -> f64 {
+        let r = e.length();
         match self {
             Preset::Spiral => 70f64.to_radians(),
             Preset::SCurve => 75f64.to_radians() * (std::f64::consts::PI * r).sin(),
             Preset::Bend => {
-                let polar = e[1].atan2(e[0]);
+                let polar = e.to_angle();
                 80f64.to_radians() * (0.5 * polar).cos() * (1.0 - (-2.0 * r * r).exp())
             }
         }
     }
 
     /// Speed gain s(x) > 0.
-    fn speed(self, e: [f64; 2]) -> f64 {
-        let r2 = e[0] * e[0] + e[1] * e[1];
+    fn speed(self, e: DVec2) -> f64 {
+        let r2 = e.length_squared();
         match self {
             Preset::Spiral => 1.0,
             Preset::SCurve => 1.0 + 0.5 / (1.0 + r2),
@@ -186,11 +187,12 @@ impl Dynamics for PresetDynamics {
         &self.attractor
     }
     fn velocity_into(&self, x: &[f64], out: &mut [f64]) {
-        let e = [x[0] - self.attractor[0], x[1] - self.attractor[1]];
-        let (s, c) = self.preset.turning_angle(e).sin_cos();
-        let g = self.preset.speed(e);
-        out[0] = -g * (c * e[0] - s * e[1]);
-        out[1] = -g * (s * e[0] + c * e[1]);
+        // xdot = -s(e) R(alpha(e)) e, R(alpha) e as the complex product `DVec2::rotate`.
+        let e = DVec2::new(x[0], x[1]) - DVec2::from(self.attractor);
+        let rotated = DVec2::from_angle(self.preset.turning_angle(e)).rotate(e);
+        let v = -self.preset.speed(e) * rotated;
+        out[0] = v.x;
+        out[1] = v.y;
     }
 }
 

@@ -1,11 +1,16 @@
 //! Axis-aligned 2-D rectangles: the domain of grids, streamlines and stability scans.
 
+use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result, ensure_finite};
 
 /// A closed axis-aligned rectangle `[min_x, max_x] x [min_y, max_y]` with finite corners and positive
 /// width and height. Construct with [`Rect::new`], which checks that; every method is O(1).
+///
+/// The corners are stored as glam `DVec2` and every method is glam vector arithmetic; points cross the
+/// API as `[f64; 2]` (the core's point type, as in [`crate::dynamics::Dynamics`]), converted by value
+/// with no allocation. The results are bit for bit the per-axis formulas in the method docs.
 ///
 /// ```
 /// use gpmds::geometry::Rect;
@@ -15,13 +20,14 @@ use crate::error::{Error, Result, ensure_finite};
 /// assert!(Rect::new([0.0, 0.0], [0.0, 1.0]).is_err());
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(try_from = "RectRaw")]
+#[serde(try_from = "RectRaw", into = "RectRaw")]
 pub struct Rect {
-    min: [f64; 2],
-    max: [f64; 2],
+    min: DVec2,
+    max: DVec2,
 }
 
-#[derive(Deserialize)]
+/// The serialised form: `{"min": [x, y], "max": [x, y]}`.
+#[derive(Clone, Copy, Serialize, Deserialize)]
 struct RectRaw {
     min: [f64; 2],
     max: [f64; 2],
@@ -34,9 +40,15 @@ impl TryFrom<RectRaw> for Rect {
     }
 }
 
+impl From<Rect> for RectRaw {
+    fn from(r: Rect) -> Self {
+        Self { min: r.min(), max: r.max() }
+    }
+}
+
 impl Rect {
     /// The square `[-1, 1] x [-1, 1]`.
-    pub const UNIT: Rect = Rect { min: [-1.0, -1.0], max: [1.0, 1.0] };
+    pub const UNIT: Rect = Rect { min: DVec2::NEG_ONE, max: DVec2::ONE };
 
     /// The rectangle with lower-left corner `min` and upper-right corner `max`.
     /// Errors: [`Error::NonFinite`] for a NaN/infinite coordinate, [`Error::OutOfRange`] unless
@@ -44,8 +56,8 @@ impl Rect {
     pub fn new(min: [f64; 2], max: [f64; 2]) -> Result<Self> {
         ensure_finite("rect min corner", &min)?;
         ensure_finite("rect max corner", &max)?;
-        for k in 0..2 {
-            let extent = max[k] - min[k];
+        let (min, max) = (DVec2::from(min), DVec2::from(max));
+        for extent in (max - min).to_array() {
             if !(extent > 0.0 && extent.is_finite()) {
                 return Err(Error::OutOfRange {
                     what: "rect extent (max - min)",
@@ -59,81 +71,87 @@ impl Rect {
 
     /// The square of half-side `half` centred on `center` (`half > 0`).
     pub fn centered(center: [f64; 2], half: f64) -> Result<Self> {
-        Self::new([center[0] - half, center[1] - half], [center[0] + half, center[1] + half])
+        Self::from_center_half(center, [half, half])
     }
 
     /// Lower-left corner.
     pub fn min(&self) -> [f64; 2] {
-        self.min
+        self.min.to_array()
     }
 
     /// Upper-right corner.
     pub fn max(&self) -> [f64; 2] {
-        self.max
+        self.max.to_array()
     }
 
     /// `max_x - min_x > 0`.
     pub fn width(&self) -> f64 {
-        self.max[0] - self.min[0]
+        self.max.x - self.min.x
     }
 
     /// `max_y - min_y > 0`.
     pub fn height(&self) -> f64 {
-        self.max[1] - self.min[1]
+        self.max.y - self.min.y
     }
 
-    /// `(min + max) / 2`.
+    /// `(min + max) / 2` (`DVec2::midpoint`).
     pub fn center(&self) -> [f64; 2] {
-        [0.5 * (self.min[0] + self.max[0]), 0.5 * (self.min[1] + self.max[1])]
+        self.min.midpoint(self.max).to_array()
     }
 
     /// Whether `min <= p <= max` componentwise (boundary included; NaN is outside).
     pub fn contains(&self, p: [f64; 2]) -> bool {
-        (0..2).all(|k| p[k] >= self.min[k] && p[k] <= self.max[k])
+        let p = DVec2::from(p);
+        p.cmpge(self.min).all() && p.cmple(self.max).all()
     }
 
     /// The point `min + (u, v) * (max - min)`: `(0, 0)` is `min`, `(1, 1)` is `max`.
     pub fn lerp(&self, u: f64, v: f64) -> [f64; 2] {
-        [self.min[0] + u * self.width(), self.min[1] + v * self.height()]
+        (self.min + DVec2::new(u, v) * self.extent()).to_array()
     }
 
-    /// Inverse of [`Rect::lerp`]: the fractional coordinates `(u, v)` of `p`.
+    /// Inverse of [`Rect::lerp`]: the fractional coordinates `(u, v) = (p - min) / (max - min)` of `p`.
     pub fn unlerp(&self, p: [f64; 2]) -> [f64; 2] {
-        [(p[0] - self.min[0]) / self.width(), (p[1] - self.min[1]) / self.height()]
+        ((DVec2::from(p) - self.min) / self.extent()).to_array()
     }
 
-    /// The rectangle centred on `c` with half-extents `half` (both > 0). Errors as [`Rect::new`].
+    /// The rectangle centred on `c` with half-extents `half` (both > 0), corners `c -+ half`. Errors
+    /// as [`Rect::new`].
     pub fn from_center_half(c: [f64; 2], half: [f64; 2]) -> Result<Self> {
-        Self::new([c[0] - half[0], c[1] - half[1]], [c[0] + half[0], c[1] + half[1]])
+        let (c, half) = (DVec2::from(c), DVec2::from(half));
+        Self::new((c - half).to_array(), (c + half).to_array())
     }
 
     /// `[width, height]`.
     pub fn size(&self) -> [f64; 2] {
-        [self.width(), self.height()]
+        self.extent().to_array()
     }
 
     /// Whether `other` lies entirely inside `self` (boundary included).
     pub fn contains_rect(&self, other: &Rect) -> bool {
-        self.contains(other.min) && self.contains(other.max)
+        self.contains(other.min()) && self.contains(other.max())
     }
 
-    /// The smallest rectangle holding `self` and `p`; `self` if `p` is not finite.
+    /// The smallest rectangle holding `self` and `p` (componentwise `min`/`max`); `self` if `p` is not
+    /// finite.
     pub fn union_point(self, p: [f64; 2]) -> Self {
-        if !p.iter().all(|v| v.is_finite()) {
+        let p = DVec2::from(p);
+        if !p.is_finite() {
             return self;
         }
-        let min = [self.min[0].min(p[0]), self.min[1].min(p[1])];
-        let max = [self.max[0].max(p[0]), self.max[1].max(p[1])];
-        Self::new(min, max).unwrap_or(self)
+        Self::new(self.min.min(p).to_array(), self.max.max(p).to_array()).unwrap_or(self)
     }
 
-    /// `self` grown by `frac` of its size on every side; `self` if that is not a valid rectangle
-    /// (e.g. `frac <= -0.5`).
+    /// `self` grown by `frac` of its size on every side (corners `min - frac size`, `max + frac size`);
+    /// `self` if that is not a valid rectangle (e.g. `frac <= -0.5`).
     pub fn expand(self, frac: f64) -> Self {
-        let [w, h] = self.size();
-        let min = [self.min[0] - frac * w, self.min[1] - frac * h];
-        let max = [self.max[0] + frac * w, self.max[1] + frac * h];
-        Self::new(min, max).unwrap_or(self)
+        let grow = frac * self.extent();
+        Self::new((self.min - grow).to_array(), (self.max + grow).to_array()).unwrap_or(self)
+    }
+
+    /// `max - min`.
+    fn extent(&self) -> DVec2 {
+        self.max - self.min
     }
 }
 

@@ -1,5 +1,7 @@
 //! Regular 2-D grids of values over a [`Rect`], with bilinear interpolation.
 
+use glam::DVec2;
+
 use crate::error::{Error, Result};
 use crate::geometry::Rect;
 
@@ -15,9 +17,18 @@ impl Lerp for f64 {
     }
 }
 
+/// Fixed-size arrays of any length `N` (glam has no `N`-vector): componentwise `a + t (b - a)`.
 impl<const N: usize> Lerp for [f64; N] {
     fn lerp(a: Self, b: Self, t: f64) -> Self {
         std::array::from_fn(|k| a[k] + t * (b[k] - a[k]))
+    }
+}
+
+/// glam's `DVec2::lerp_monotonic`, `a + (b - a) t`: the same rounding as the `f64` and array forms
+/// (not `DVec2::lerp`, which forms `a (1 - t) + b t`).
+impl Lerp for DVec2 {
+    fn lerp(a: Self, b: Self, t: f64) -> Self {
+        a.lerp_monotonic(b, t)
     }
 }
 

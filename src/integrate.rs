@@ -7,6 +7,7 @@
 
 use crate::dynamics::Dynamics;
 use crate::error::{Error, Result, ensure_finite, ensure_len};
+use crate::kernel::sq_dist;
 
 /// Which integrator a rollout uses.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -391,12 +392,14 @@ impl Scratch {
     }
 }
 
-/// Euclidean distance `|a - b|`. O(D).
+/// Euclidean distance `|a - b|` of D-dimensional points (slices, like [`Dynamics`]; the kernel's
+/// [`sq_dist`], then the root). O(D).
 pub(crate) fn distance(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt()
+    sq_dist(a, b).sqrt()
 }
 
-/// Distance from `c` to the segment `[a, b]`: `min_{s in [0,1]} |a + s (b - a) - c|`. O(D).
+/// Distance from `c` to the segment `[a, b]`: `min_{s in [0,1]} |a + s (b - a) - c|`, D-dimensional
+/// (slices: rollouts of any dimension; glam's fixed-size vectors do not apply). O(D).
 pub(crate) fn segment_distance(a: &[f64], b: &[f64], c: &[f64]) -> f64 {
     let mut ab2 = 0.0;
     let mut dot = 0.0;

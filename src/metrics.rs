@@ -10,6 +10,7 @@
 //! reproduction integrated from the demonstration's start).
 
 use glam::DVec2;
+use nalgebra::SVector;
 
 use crate::dynamics::Dynamics;
 use crate::error::{Error, Result};
@@ -18,12 +19,9 @@ use crate::recorded::Demonstration;
 /// Velocities with a norm at or below this count as zero in [`edot`].
 pub const ZERO_SPEED: f64 = 1e-12;
 
-fn norm<const D: usize>(v: &[f64; D]) -> f64 {
-    v.iter().map(|x| x * x).sum::<f64>().sqrt()
-}
-
+/// `|a - b|` for points of any dimension `D` (nalgebra's `SVector`, by value: glam has no `D`-vector).
 fn dist<const D: usize>(a: &[f64; D], b: &[f64; D]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt()
+    SVector::from(*a).metric_distance(&SVector::from(*b))
 }
 
 /// Checks the model's dimension and wraps it as a closure `x -> f(x)`.
@@ -104,12 +102,13 @@ fn mean_over_demos<const D: usize>(
 /// counts as agreement (0; e.g. at the attractor), exactly one zero counts as `cos θ = 0` (1, no
 /// directional agreement). Cost O(D).
 pub fn direction_error<const D: usize>(u: &[f64; D], v: &[f64; D]) -> f64 {
-    let (nu, nv) = (norm(u), norm(v));
+    let (u, v) = (SVector::from(*u), SVector::from(*v));
+    let (nu, nv) = (u.norm(), v.norm());
     match (nu <= ZERO_SPEED, nv <= ZERO_SPEED) {
         (true, true) => 0.0,
         (true, false) | (false, true) => 1.0,
         (false, false) => {
-            let cos = u.iter().zip(v).map(|(a, b)| a * b).sum::<f64>() / (nu * nv);
+            let cos = u.dot(&v) / (nu * nv);
             (1.0 - cos.clamp(-1.0, 1.0)).abs()
         }
     }

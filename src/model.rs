@@ -5,6 +5,7 @@
 
 use std::collections::VecDeque;
 
+use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
 use crate::dynamics::{BaseDynamics, Dynamics};
@@ -765,13 +766,13 @@ impl GpMds {
             .map_err(|c| Error::DimensionMismatch { what: "grid columns", expected: 3, got: c.len() })?;
         let mut phi = phi_raw;
         let mut kappa = kappa_raw;
-        let attractor = self.base.attractor();
+        let attractor = DVec2::from_slice(self.base.attractor());
+        let (origin_v, step_v) = (DVec2::from(origin), DVec2::from(step));
         for j in 0..ny {
             for i in 0..nx {
                 let k = j * nx + i;
-                let x = [origin[0] + i as f64 * step[0], origin[1] + j as f64 * step[1]];
-                let (dx, dy) = (x[0] - attractor[0], x[1] - attractor[1]);
-                let r = (dx * dx + dy * dy).sqrt();
+                let x = origin_v + DVec2::new(i as f64, j as f64) * step_v;
+                let r = x.distance(attractor);
                 let mut theta = [phi[k], kappa[k]];
                 self.settings.guards.apply(&mut theta, r);
                 phi[k] = theta[0];

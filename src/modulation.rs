@@ -476,10 +476,6 @@ mod tests {
         (DMat3::from_cols_array_2d(&m).transpose() * v3(v)).to_array()
     }
 
-    fn close3(a: [f64; 3], b: [f64; 3], tol: f64) -> bool {
-        (0..3).all(|i| (a[i] - b[i]).abs() <= tol)
-    }
-
     #[test]
     fn planar_hand_cases() {
         let t = theta_2d([1.0, 0.0], [0.0, 3.0], 1e-9).unwrap();
@@ -526,10 +522,10 @@ mod tests {
     #[test]
     fn spatial_hand_cases() {
         let t = theta_3d([1.0, 0.0, 0.0], [0.0, 2.0, 0.0], 1e-9).unwrap();
-        assert!(close3(t.r, [0.0, 0.0, FRAC_PI_2], 1e-15));
+        assert!(v3(t.r).abs_diff_eq(v3([0.0, 0.0, FRAC_PI_2]), 1e-15));
         assert_relative_eq!(t.kappa, 1.0, epsilon = 1e-15);
         let m = rotation_matrix(t.r);
-        assert!(close3(mat_vec(m, [1.0, 0.0, 0.0]), [0.0, 1.0, 0.0], 1e-15));
+        assert!(v3(mat_vec(m, [1.0, 0.0, 0.0])).abs_diff_eq(v3([0.0, 1.0, 0.0]), 1e-15));
 
         let t = theta_3d([2.0, 2.0, 2.0], [2.0, 2.0, 2.0], 1e-9).unwrap();
         assert_eq!(t.r, [0.0; 3]);
@@ -541,7 +537,7 @@ mod tests {
             assert_relative_eq!(v3(t.r).length(), PI, epsilon = 1e-12);
             assert!(v3(t.r).dot(v3(f)).abs() <= 1e-12 * nf, "axis not perpendicular: {:?}", t.r);
             let rf = mat_vec(rotation_matrix(t.r), (v3(f) / nf).to_array());
-            assert!(close3(rf, v3(xdot).normalize().to_array(), 1e-12), "{rf:?}");
+            assert!(v3(rf).abs_diff_eq(v3(v3(xdot).normalize().to_array()), 1e-12), "{rf:?}");
             assert_relative_eq!(t.kappa, 1.0, epsilon = 1e-14);
         }
         // An exact antiparallel pair: a half turn about an axis perpendicular to f that maps f onto
@@ -558,7 +554,7 @@ mod tests {
                 "axis {:?} not perpendicular to {f:?}",
                 t.r
             );
-            assert!(close3(apply_3d(t, f), xdot, 1e-12), "{f:?} -> {:?}", apply_3d(t, f));
+            assert!(v3(apply_3d(t, f)).abs_diff_eq(v3(xdot), 1e-12), "{f:?} -> {:?}", apply_3d(t, f));
         }
     }
 
@@ -569,7 +565,7 @@ mod tests {
             let xdot = [-1.0 + eps, -2.0, 0.5 + eps];
             let t = theta_3d(f, xdot, 1e-9).unwrap();
             let out = apply_3d(t, f);
-            assert!(close3(out, xdot, 1e-14), "eps {eps}: {out:?} vs {xdot:?}");
+            assert!(v3(out).abs_diff_eq(v3(xdot), 1e-14), "eps {eps}: {out:?} vs {xdot:?}");
         }
     }
 
@@ -632,7 +628,7 @@ mod tests {
         assert_relative_eq!(th[3], 2.0, epsilon = 1e-15);
         let mut out = [0.0; 3];
         m.modulate_into(&th, &[1.0, 0.0, 0.0], &mut out).unwrap();
-        assert!(close3(out, [0.0, 0.0, 3.0], 1e-15));
+        assert!(v3(out).abs_diff_eq(v3([0.0, 0.0, 3.0]), 1e-15));
         assert!(matches!(
             m.modulate_into(&th[..2], &[1.0, 0.0, 0.0], &mut out),
             Err(Error::DimensionMismatch { .. })
@@ -740,7 +736,7 @@ mod tests {
             prop_assert!(v3(t.r).length() <= PI + 1e-15);
             let out = apply_3d(t, f);
             let n = v3(xdot).length();
-            prop_assert!(close3(out, xdot, 1e-12 * n), "{:?} vs {:?}", out, xdot);
+            prop_assert!(v3(out).abs_diff_eq(v3(xdot), 1e-12 * n), "{:?} vs {:?}", out, xdot);
         }
 
         #[test]
@@ -756,7 +752,7 @@ mod tests {
             let det = v3(m[0]).dot(v3(m[1]).cross(v3(m[2])));
             prop_assert!((det - 1.0).abs() < 1e-14);
             // The axis is fixed.
-            prop_assert!(close3(mat_vec(m, r), r, 1e-14));
+            prop_assert!(v3(mat_vec(m, r)).abs_diff_eq(v3(r), 1e-14));
         }
 
         #[test]

@@ -3,6 +3,7 @@
 
 mod test_fields;
 
+use glam::DVec2;
 use gpmds::Error;
 use gpmds::dynamics::{Dynamics, LinearDynamics, Preset, PresetDynamics};
 use gpmds::field::{
@@ -35,16 +36,15 @@ fn speed(sys: &dyn Dynamics, p: [f64; 2]) -> [f64; 2] {
 /// whose midpoint is farther than `skip` from the attractor.
 fn worst_tangent_angle(sys: &dyn Dynamics, line: &Streamline, skip: f64) -> f64 {
     let mut worst: f64 = 0.0;
-    let a = sys.attractor();
+    let a = DVec2::from_slice(sys.attractor());
     for w in line.points.windows(2) {
-        let t = [w[1][0] - w[0][0], w[1][1] - w[0][1]];
-        let m = [0.5 * (w[0][0] + w[1][0]), 0.5 * (w[0][1] + w[1][1])];
-        if (m[0] - a[0]).hypot(m[1] - a[1]) <= skip {
+        let (p, q) = (DVec2::from(w[0]), DVec2::from(w[1]));
+        let m = p.midpoint(q);
+        if m.distance(a) <= skip {
             continue;
         }
-        let v = speed(sys, m);
-        let cos = (t[0] * v[0] + t[1] * v[1]) / (t[0].hypot(t[1]) * v[0].hypot(v[1]));
-        worst = worst.max(cos.clamp(-1.0, 1.0).acos().to_degrees());
+        let v = DVec2::from(speed(sys, m.to_array()));
+        worst = worst.max((q - p).angle_to(v).abs().to_degrees());
     }
     worst
 }

@@ -3,6 +3,7 @@
 
 mod test_fields;
 
+use glam::DVec2;
 use gpmds::Error;
 use gpmds::dynamics::{Dynamics, LinearDynamics, Preset, PresetDynamics};
 use gpmds::integrate::{Method, Outcome, Rollout, RolloutParams, rollout, rollout_into};
@@ -84,7 +85,7 @@ fn rk4_error(sys: &LinearDynamics, h: f64) -> f64 {
     assert!((t - 2.0).abs() < 1e-12, "{t}");
     let want = exact(sys.matrix(), sys.attractor(), &x0, t);
     let got = r.last().unwrap();
-    (got[0] - want[0]).hypot(got[1] - want[1])
+    DVec2::from_slice(got).distance(DVec2::from_slice(&want))
 }
 
 #[test]
@@ -118,7 +119,7 @@ fn dopri5_meets_its_tolerance_with_few_steps() {
     let t = *r.times().last().unwrap();
     let want = exact(sys.matrix(), sys.attractor(), &x0, t);
     let got = r.last().unwrap();
-    let err = (got[0] - want[0]).hypot(got[1] - want[1]);
+    let err = DVec2::from_slice(got).distance(DVec2::from_slice(&want));
     assert!(err < 1e-7, "error {err}");
     assert!(r.len() < 200, "{} steps", r.len());
 }

@@ -7,8 +7,9 @@
 
 use egui::emath::RectTransform;
 use egui::{Event, PointerButton, Pos2, Rect, Response, Sense, Ui, Vec2};
+use glam::DVec2;
 
-use super::convert::{to_pos2, to_world};
+use super::convert::{to_dvec2, to_pos2, to_world};
 use gpmds::geometry;
 
 /// Smallest and largest scale (points per world unit) the view allows; keeps f32 screen maths exact
@@ -26,17 +27,19 @@ pub const LONG_PRESS_S: f64 = 0.5;
 const LONG_PRESS_SLOP: f32 = 6.0;
 
 /// Centre and zoom of the canvas. The screen rectangle is supplied per frame (it follows the window).
+/// The world-side maths (pan, zoom about a point, fit) is glam `DVec2` arithmetic in f64; only the
+/// final world -> screen map is egui's f32 [`RectTransform`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct View {
     /// World point shown at the centre of the canvas.
-    pub center: [f64; 2],
+    pub center: DVec2,
     /// Points per world unit (same in x and y, so circles stay round).
     pub scale: f64,
 }
 
 impl Default for View {
     fn default() -> Self {
-        Self { center: [0.0, 0.0], scale: 150.0 }
+        Self { center: DVec2::ZERO, scale: 150.0 }
     }
 }
 
@@ -44,10 +47,10 @@ impl View {
     /// The world rectangle visible in `screen` (a unit square about the centre while `screen` is
     /// empty). O(1).
     pub fn visible(&self, screen: Rect) -> geometry::Rect {
-        let h =
-            [f64::from(screen.width()) / (2.0 * self.scale), f64::from(screen.height()) / (2.0 * self.scale)];
-        geometry::Rect::from_center_half(self.center, h)
-            .or_else(|_| geometry::Rect::centered(self.center, 1.0))
+        let half = to_dvec2(screen.size()) / (2.0 * self.scale);
+        let center = self.center.to_array();
+        geometry::Rect::from_center_half(center, half.to_array())
+            .or_else(|_| geometry::Rect::centered(center, 1.0))
             .unwrap_or(geometry::Rect::UNIT)
     }
 
@@ -67,30 +70,25 @@ impl View {
         if !(factor.is_finite() && factor > 0.0) {
             return;
         }
-        let w = to_world(self.to_screen(screen).inverse().transform_pos(anchor));
+        let w = DVec2::from(to_world(self.to_screen(screen).inverse().transform_pos(anchor)));
         let new_scale = (self.scale * factor).clamp(SCALE_RANGE.0, SCALE_RANGE.1);
-        let k = self.scale / new_scale;
-        self.center = [w[0] + (self.center[0] - w[0]) * k, w[1] + (self.center[1] - w[1]) * k];
+        self.center = w + (self.center - w) * (self.scale / new_scale);
         self.scale = new_scale;
     }
 
-    /// Moves the content by `delta` screen points (drag right -> content moves right).
+    /// Moves the content by `delta` screen points (drag right -> content moves right):
+    /// `c -= (dx, -dy) / scale` (screen y points down, world y up).
     pub fn pan_points(&mut self, delta: Vec2) {
-        self.center[0] -= f64::from(delta.x) / self.scale;
-        self.center[1] += f64::from(delta.y) / self.scale;
+        self.center -= DVec2::new(f64::from(delta.x), -f64::from(delta.y)) / self.scale;
     }
 
     /// Centres `bounds` in `screen` and picks the largest scale that shows all of it inside a margin of
     /// `margin` points on every side.
     pub fn fit(&mut self, screen: Rect, bounds: geometry::Rect, margin: f32) {
-        let [w, h] = bounds.size();
-        let avail = [
-            f64::from((screen.width() - 2.0 * margin).max(1.0)),
-            f64::from((screen.height() - 2.0 * margin).max(1.0)),
-        ];
-        let scale = (avail[0] / w.max(1e-9)).min(avail[1] / h.max(1e-9));
+        let avail = to_dvec2(screen.size() - Vec2::splat(2.0 * margin)).max(DVec2::ONE);
+        let scale = (avail / DVec2::from(bounds.size()).max(DVec2::splat(1e-9))).min_element();
         self.scale = scale.clamp(SCALE_RANGE.0, SCALE_RANGE.1);
-        self.center = bounds.center();
+        self.center = bounds.center().into();
     }
 }
 
@@ -323,7 +321,7 @@ mod tests {
 
     #[test]
     fn transform_flips_y_and_inverts() {
-        let view = View { center: [1.0, 2.0], scale: 100.0 };
+        let view = View { center: DVec2::new(1.0, 2.0), scale: 100.0 };
         let t = view.to_screen(screen());
         assert_eq!(screen_of(&t, [1.0, 2.0]), screen().center());
         let up = screen_of(&t, [1.0, 3.0]);
@@ -335,7 +333,7 @@ mod tests {
 
     #[test]
     fn zoom_keeps_the_anchor_fixed_and_fit_shows_the_bounds() {
-        let mut view = View { center: [0.0, 0.0], scale: 50.0 };
+        let mut view = View { center: DVec2::ZERO, scale: 50.0 };
         let anchor = pos2(420.0, 80.0);
         let before = to_world(view.to_screen(screen()).inverse().transform_pos(anchor));
         view.zoom_about(screen(), anchor, 2.5);

@@ -4,7 +4,8 @@
 //! are the only place the precision changes. Both are O(1); the f64 -> f32 cast rounds to nearest and
 //! saturates to +-inf past `f32::MAX`, which the view never produces (it clamps its zoom).
 
-use egui::Pos2;
+use egui::{Pos2, Vec2};
+use glam::DVec2;
 
 /// `[x, y]` (f64, world) -> `Pos2` (f32) in the same frame; no axis flip (that is the view's job).
 pub fn to_pos2(w: [f64; 2]) -> Pos2 {
@@ -14,6 +15,11 @@ pub fn to_pos2(w: [f64; 2]) -> Pos2 {
 /// `Pos2` (f32) -> `[x, y]` (f64), exact (every f32 is an f64).
 pub fn to_world(p: Pos2) -> [f64; 2] {
     [f64::from(p.x), f64::from(p.y)]
+}
+
+/// An egui `Vec2` (f32: a screen size or offset in points) as a glam `DVec2`, exact.
+pub fn to_dvec2(v: Vec2) -> DVec2 {
+    DVec2::new(f64::from(v.x), f64::from(v.y))
 }
 
 /// The first two coordinates of a world point (`None` if it has fewer).

@@ -187,7 +187,7 @@ impl GpmdsApp {
             canvas: self.canvas.rect.map_or([0.0; 4], |r| [r.min.x, r.min.y, r.max.x, r.max.y]),
             canvas_px: self.canvas.rect.map_or([0; 4], |r| picture::device_region(r, ppp)),
             pixels_per_point: ppp,
-            view: [self.canvas.view.center[0], self.canvas.view.center[1], self.canvas.view.scale],
+            view: [self.canvas.view.center.x, self.canvas.view.center.y, self.canvas.view.scale],
             pictures: self.io.pictures,
             widgets: std::mem::take(&mut self.layout.widgets),
         };

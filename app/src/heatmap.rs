@@ -5,6 +5,7 @@
 
 use egui::emath::RectTransform;
 use egui::{Color32, ColorImage, Painter, Rect, TextureHandle, TextureOptions, pos2};
+use glam::DVec2;
 
 use gpmds::model::ModulationGrid;
 
@@ -95,12 +96,12 @@ impl HeatTexture {
         }
         let Some(h) = &self.handle else { return };
         // Texel centres sit on the nodes: the image spans half a step beyond the outer nodes.
-        let half = [0.5 * grid.step[0], 0.5 * grid.step[1]];
-        let x0 = grid.origin[0] - half[0];
-        let y0 = grid.origin[1] - half[1];
-        let x1 = grid.origin[0] + (grid.nx - 1) as f64 * grid.step[0] + half[0];
-        let y1 = grid.origin[1] + (grid.ny - 1) as f64 * grid.step[1] + half[1];
-        let rect = Rect::from_two_pos(screen_of(to_screen, [x0, y1]), screen_of(to_screen, [x1, y0]));
+        let (origin, step) = (DVec2::from(grid.origin), DVec2::from(grid.step));
+        let half = 0.5 * step;
+        let low = origin - half;
+        let high = origin + DVec2::new((grid.nx - 1) as f64, (grid.ny - 1) as f64) * step + half;
+        let rect =
+            Rect::from_two_pos(screen_of(to_screen, [low.x, high.y]), screen_of(to_screen, [high.x, low.y]));
         let uv = Rect::from_min_max(pos2(0.0, 0.0), pos2(1.0, 1.0));
         painter.image(h.id(), rect, uv, Color32::WHITE);
     }

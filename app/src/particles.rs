@@ -7,6 +7,7 @@
 
 use egui::emath::RectTransform;
 use egui::{Color32, Painter, Shape, Stroke};
+use glam::DVec2;
 
 use gpmds::dynamics::Dynamics;
 
@@ -21,7 +22,7 @@ const TAU: f64 = 0.06;
 
 #[derive(Debug, Clone, Copy)]
 struct Particle {
-    x: [f64; 2],
+    x: DVec2,
     age: u32,
     life: u32,
 }
@@ -49,9 +50,8 @@ impl Particles {
     }
 
     fn spawn(&mut self, area: &geometry::Rect) -> Particle {
-        let [w, h] = area.size();
         let (u, v, l) = (self.next(), self.next(), self.next());
-        Particle { x: [area.min()[0] + u * w, area.min()[1] + v * h], age: 0, life: 40 + (l * 80.0) as u32 }
+        Particle { x: area.lerp(u, v).into(), age: 0, life: 40 + (l * 80.0) as u32 }
     }
 
     /// Number of live particles.
@@ -69,24 +69,22 @@ impl Particles {
             p.age = (self.next() * f64::from(p.life)) as u32;
             self.items.push(p);
         }
-        let mut v = [0.0; 2];
         for k in 0..self.items.len() {
             let p = self.items[k];
-            field.velocity_into(&p.x, &mut v);
-            let x = [p.x[0] + dt * v[0], p.x[1] + dt * v[1]];
-            let dead = p.age >= p.life || !area.contains(x) || !(v[0].is_finite() && v[1].is_finite());
+            let v = velocity(field, p.x);
+            let x = p.x + dt * v;
+            let dead = p.age >= p.life || !area.contains(x.to_array()) || !v.is_finite();
             self.items[k] = if dead { self.spawn(area) } else { Particle { x, age: p.age + 1, ..p } };
         }
     }
 
     /// Paints the streaks. O(count).
     pub fn paint(&self, painter: &Painter, field: &dyn Dynamics, to_screen: &RectTransform) {
-        let mut v = [0.0; 2];
         let mut shapes = Vec::with_capacity(self.items.len());
         for p in &self.items {
-            field.velocity_into(&p.x, &mut v);
-            let a = screen_of(to_screen, p.x);
-            let b = screen_of(to_screen, [p.x[0] - TAU * v[0], p.x[1] - TAU * v[1]]);
+            let v = velocity(field, p.x);
+            let a = screen_of(to_screen, p.x.to_array());
+            let b = screen_of(to_screen, (p.x - TAU * v).to_array());
             let t = f64::from(p.age) / f64::from(p.life.max(1));
             let fade = (4.0 * t * (1.0 - t)).clamp(0.0, 1.0);
             let c = Color32::from_rgba_unmultiplied(225, 240, 255, (200.0 * fade) as u8);
@@ -94,6 +92,13 @@ impl Particles {
         }
         painter.extend(shapes);
     }
+}
+
+/// `f(x)` of a 2-D field at a glam point (converted by value at the slice API, no allocation). O(f).
+fn velocity(field: &dyn Dynamics, x: DVec2) -> DVec2 {
+    let mut v = [0.0; 2];
+    field.velocity_into(&x.to_array(), &mut v);
+    DVec2::from(v)
 }
 
 impl Layer for Particles {
@@ -126,10 +131,10 @@ mod tests {
         let mut ps = Particles::default();
         ps.step(&sys, &area, 100, 0.0);
         assert_eq!(ps.len(), 100);
-        let r0: f64 = ps.items.iter().map(|p| p.x[0].hypot(p.x[1])).sum();
+        let r0: f64 = ps.items.iter().map(|p| p.x.length()).sum();
         ps.step(&sys, &area, 100, 0.05);
-        assert!(ps.items.iter().all(|p| area.contains(p.x)));
-        let r1: f64 = ps.items.iter().filter(|p| p.age > 0).map(|p| p.x[0].hypot(p.x[1])).sum();
+        assert!(ps.items.iter().all(|p| area.contains(p.x.to_array())));
+        let r1: f64 = ps.items.iter().filter(|p| p.age > 0).map(|p| p.x.length()).sum();
         let n1 = ps.items.iter().filter(|p| p.age > 0).count() as f64;
         assert!(r1 / n1 < r0 / 100.0 + 0.2, "particles must move inwards on a stable node");
         ps.step(&sys, &area, 10, 0.05);

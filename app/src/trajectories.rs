@@ -3,6 +3,7 @@
 
 use egui::emath::RectTransform;
 use egui::{Color32, Painter, Pos2, Shape, Stroke};
+use glam::DVec2;
 
 use gpmds::dynamics::Dynamics;
 use gpmds::integrate::{Method, RolloutParams, rollout};
@@ -59,7 +60,7 @@ impl Trajectory {
         let (Some(a), Some(b)) = (self.points.get(k - 1), self.points.get(k)) else { return (*first, false) };
         let (ta, tb) = (self.times[k - 1], self.times[k]);
         let f = if tb > ta { (t - ta) / (tb - ta) } else { 0.0 };
-        ([a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])], true)
+        (DVec2::from(*a).lerp_monotonic(DVec2::from(*b), f).to_array(), true)
     }
 }
 

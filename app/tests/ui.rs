@@ -4,6 +4,7 @@
 use egui::{Event, Modifiers, PointerButton, Pos2, Vec2, pos2, vec2};
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable as _;
+use glam::DVec2;
 use gpmds::dynamics::Dynamics as _;
 use gpmds_app::GpmdsApp;
 
@@ -32,10 +33,6 @@ fn left_drag(h: &mut Harness<'_, GpmdsApp>, a: Pos2, b: Pos2, steps: usize) {
 
 fn button(h: &Harness<'_, GpmdsApp>, pos: Pos2, pressed: bool, button: PointerButton) {
     h.event(Event::PointerButton { pos, button, pressed, modifiers: Modifiers::NONE });
-}
-
-fn speed_diff(a: &[f64], b: &[f64]) -> f64 {
-    (a[0] - b[0]).hypot(a[1] - b[1])
 }
 
 #[test]
@@ -83,7 +80,10 @@ fn drawing_teaches_the_gp_and_bends_the_field_only_near_the_stroke() {
     assert!(s.revision > rev0);
     let v_mid = app.model().velocity(&w_mid);
     let v_far = app.model().velocity(&w_far);
-    assert!(speed_diff(&v_mid, &v_mid0) > 0.2, "near the stroke {v_mid0:?} -> {v_mid:?}");
+    assert!(
+        DVec2::from_slice(&v_mid).distance(DVec2::from_slice(&v_mid0)) > 0.2,
+        "near the stroke {v_mid0:?} -> {v_mid:?}"
+    );
     assert!(v_mid[0] > 0.0, "the flow should now move right along the stroke: {v_mid:?}");
     assert_eq!(v_far, v_far0, "far from the stroke the flow must not change");
 }
@@ -824,7 +824,7 @@ fn a_two_finger_pinch_zooms_about_the_fingers() {
     let ratio = app.status().view[2] / scale_before;
     assert!((ratio - 2.0).abs() < 0.1, "fingers twice as far apart zoom by {ratio}");
     let w_after = app.screen_to_world(centre).unwrap();
-    let moved_pts = (w_after[0] - w_before[0]).hypot(w_after[1] - w_before[1]) * app.status().view[2];
+    let moved_pts = DVec2::from(w_after).distance(w_before.into()) * app.status().view[2];
     assert!(moved_pts < 3.0, "the point between the fingers moved by {moved_pts} points");
     assert!(app.strokes().is_empty(), "a pinch must not draw");
 }

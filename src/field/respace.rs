@@ -337,10 +337,8 @@ mod tests {
             let r = dist([x[0], x[1]], self.centre) / self.radius;
             if r < 1.0 {
                 let a = self.angle * (1.0 - r * r).powi(2);
-                let (s, c) = a.sin_cos();
-                let v = [out[0], out[1]];
-                out[0] = c * v[0] - s * v[1];
-                out[1] = s * v[0] + c * v[1];
+                let v = DVec2::from_angle(a).rotate(DVec2::new(out[0], out[1]));
+                out[..2].copy_from_slice(&v.to_array());
             }
         }
     }
@@ -404,12 +402,12 @@ mod tests {
         let mut near = 0;
         for line in &new {
             for w in line.points.windows(2) {
-                let m = [0.5 * (w[0][0] + w[1][0]), 0.5 * (w[0][1] + w[1][1])];
-                let len = dist(w[0], w[1]);
+                let (a, b) = (DVec2::from(w[0]), DVec2::from(w[1]));
+                let m = a.midpoint(b).to_array();
+                let len = a.distance(b);
                 if dist(m, c) < 0.9 * r && len > 1e-3 * d_sep {
-                    let v = field.velocity(&m);
-                    let cos =
-                        ((w[1][0] - w[0][0]) * v[0] + (w[1][1] - w[0][1]) * v[1]) / (len * v[0].hypot(v[1]));
+                    let v = DVec2::from_slice(&field.velocity(&m));
+                    let cos = (b - a).dot(v) / (len * v.length());
                     assert!(cos > 0.97, "segment at {m:?} off the new field: cos {cos}");
                     near += 1;
                 }

@@ -5,6 +5,7 @@
 //! the data's target (the origin, for LASA) landing on the world origin. `s` is chosen so the shape
 //! fits the default view (about `[-2, 2] x [-1.5, 1.5]`): `s = max(max|x| / 1.8, max|y| / 1.3)`.
 
+use glam::DVec2;
 use thiserror::Error;
 
 use crate::clock;
@@ -124,7 +125,7 @@ impl LoadedDemos {
 
     /// World point back in data units, `x_data = s x_world`. O(1).
     pub fn to_data(&self, w: [f64; 2]) -> [f64; 2] {
-        [w[0] * self.scale, w[1] * self.scale]
+        (DVec2::from(w) * self.scale).to_array()
     }
 
     /// Total number of samples.

@@ -174,10 +174,6 @@ fn unit_normals(v: &[f64], speed: f64, out: &mut [[f64; 3]; 2]) -> usize {
 mod tests {
     use super::*;
 
-    fn dot(a: &[f64], b: &[f64]) -> f64 {
-        a.iter().zip(b).map(|(p, q)| p * q).sum()
-    }
-
     #[test]
     fn candidates_sit_beside_the_sample_and_turn_towards_it() {
         let mut out = [Candidate { x: [0.0; 3], xdot: [0.0; 3] }; MAX_CANDIDATES];
@@ -200,15 +196,16 @@ mod tests {
         let (x, v) = ([0.1, -0.2, 0.3], [0.3, -1.2, 0.5]);
         let angle = 0.4;
         assert_eq!(candidates(&x, &v, 0.25, angle, 1e-6, &mut out), 4);
-        let speed = dot(&v, &v).sqrt();
+        let (x, v) = (DVec3::from(x), DVec3::from(v));
+        let speed = v.length();
         for c in &out {
-            let offset: Vec<f64> = (0..3).map(|k| c.x[k] - x[k]).collect();
-            assert!((dot(&offset, &offset).sqrt() - 0.25).abs() < 1e-12);
-            assert!(dot(&offset, &v).abs() < 1e-12, "offset normal to the velocity");
-            assert!((dot(&c.xdot, &c.xdot).sqrt() - speed).abs() < 1e-12);
+            let (offset, xdot) = (DVec3::from(c.x) - x, DVec3::from(c.xdot));
+            assert!((offset.length() - 0.25).abs() < 1e-12);
+            assert!(offset.dot(v).abs() < 1e-12, "offset normal to the velocity");
+            assert!((xdot.length() - speed).abs() < 1e-12);
             // Turned by `angle`, towards the sample (against the offset).
-            assert!((dot(&c.xdot, &v) / (speed * speed) - angle.cos()).abs() < 1e-12);
-            assert!(dot(&c.xdot, &offset) < 0.0);
+            assert!((xdot.dot(v) / (speed * speed) - angle.cos()).abs() < 1e-12);
+            assert!(xdot.dot(offset) < 0.0);
         }
     }
 

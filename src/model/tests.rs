@@ -1,12 +1,10 @@
+use glam::DVec2;
+
 use super::*;
 use crate::dynamics::{LinearDynamics, Preset, PresetDynamics};
 
 fn linear() -> BaseDynamics {
     BaseDynamics::Linear(LinearDynamics::planar(1.0, 0.0, [0.0, 0.0]).unwrap())
-}
-
-fn norm(v: &[f64]) -> f64 {
-    v.iter().map(|a| a * a).sum::<f64>().sqrt()
 }
 
 /// A demonstrated stroke: a horizontal line at y = 0.5 moving right at speed 0.8.
@@ -38,9 +36,9 @@ fn the_flow_bends_along_a_stroke_and_is_unchanged_far_away_and_at_the_attractor(
     }
     assert!((3..60).contains(&accepted), "accepted {accepted}");
     let v = model.velocity(&[0.0, 0.5]);
-    let cos = v[0] / norm(&v);
+    let cos = v[0] / DVec2::from_slice(&v).length();
     assert!(cos > 0.95, "flow at the stroke {v:?}");
-    assert!((norm(&v) - 0.8).abs() < 0.15, "speed at the stroke {v:?}");
+    assert!((DVec2::from_slice(&v).length() - 0.8).abs() < 0.15, "speed at the stroke {v:?}");
     let base = model.base().clone();
     for x in [[2.0, -2.0], [-1.5, -1.5], [0.0, -1.0]] {
         assert_eq!(model.velocity(&x), base.velocity(&x), "far point {x:?}");
@@ -74,12 +72,15 @@ fn no_equilibrium_but_the_attractor_after_random_strokes() {
     for i in 0..=120 {
         for j in 0..=120 {
             let x = [-1.5 + 0.025 * i as f64, -1.5 + 0.025 * j as f64];
-            if norm(&x) < 1e-9 {
+            if DVec2::from_slice(&x).length() < 1e-9 {
                 continue;
             }
             let v = model.velocity(&x);
             let f = base.velocity(&x);
-            assert!(norm(&v) >= floor * norm(&f) * (1.0 - 1e-12), "|v| too small at {x:?}");
+            assert!(
+                DVec2::from_slice(&v).length() >= floor * DVec2::from_slice(&f).length() * (1.0 - 1e-12),
+                "|v| too small at {x:?}"
+            );
         }
     }
 }
@@ -143,7 +144,11 @@ fn direction_only_learns_no_speed_change() {
         assert_eq!(model.training_point(i).1[1], 0.0);
     }
     let v = model.velocity(&[0.0, 0.5]);
-    assert!((norm(&v) - norm(&model.base().velocity(&[0.0, 0.5]))).abs() < 1e-9);
+    assert!(
+        (DVec2::from_slice(&v).length() - DVec2::from_slice(&model.base().velocity(&[0.0, 0.5])).length())
+            .abs()
+            < 1e-9
+    );
 }
 
 #[test]
@@ -230,7 +235,7 @@ fn a_stroke_reference_speed_marks_its_slow_samples_at_rest() {
     let x = [0.6, 0.2];
     let f = model.base().velocity(&x);
     let slow = [0.3 * f[1], -0.3 * f[0]]; // 30 % of |f|: not at rest against the base alone
-    let speed = 0.3 * norm(&f);
+    let speed = 0.3 * DVec2::from_slice(&f).length();
     model.begin_stroke();
     model.set_stroke_speed(2.0 * speed / 0.2); // at rest against a stroke 10 times faster
     assert_eq!(model.offer(&x, &slow).unwrap().reason, Reason::AtRest);
@@ -249,7 +254,7 @@ fn the_stroke_reference_has_its_own_ratio() {
     let f = linear().velocity(&x);
     let slow = [0.3 * f[1], -0.3 * f[0]]; // 30 % of |f|: not at rest against the base alone
     // A stroke three times faster: the sample is at a third of its speed, below 0.4, above 0.2.
-    let reference = 3.0 * 0.3 * norm(&f);
+    let reference = 3.0 * 0.3 * DVec2::from_slice(&f).length();
     let offer = |stroke_rest_ratio: f64| {
         let mut model = GpMds::new(linear(), ModelSettings { stroke_rest_ratio, ..settings }).unwrap();
         model.begin_stroke();

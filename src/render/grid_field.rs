@@ -1,6 +1,8 @@
 //! The reshaped field on a grid: the exact original dynamics times the modulation interpolated
 //! between grid nodes, O(1) per evaluation whatever M is.
 
+use glam::DVec2;
+
 use crate::dynamics::{BaseDynamics, Dynamics};
 use crate::error::Result;
 use crate::geometry::Rect;
@@ -12,13 +14,14 @@ use crate::model::ModulationGrid;
 /// the grid. O(1) per evaluation, no trigonometry (the tracer calls it ~5 times per streamline point).
 ///
 /// `M` is interpolated through its gain `g = (1 + kappa) (cos phi, sin phi)`, `M = [[g0, -g1], [g1, g0]]`
-/// (see [`modulation_gains`]); at the nodes this is exactly the model's `(1 + kappa) R(phi)`.
+/// (see [`modulation_gains`]), applied as the complex product `g.rotate(f)` (`DVec2::rotate`); at the
+/// nodes this is exactly the model's `(1 + kappa) R(phi)`.
 #[derive(Debug, Clone, Copy)]
 pub struct GridField<'a> {
     /// Original dynamics `f`.
     pub base: &'a BaseDynamics,
     /// [`modulation_gains`] of the effective modulation on the grid.
-    pub gains: &'a Grid<[f64; 2]>,
+    pub gains: &'a Grid<DVec2>,
 }
 
 /// The rectangle spanned by `grid`'s nodes. Errors: a degenerate or non-finite grid.
@@ -27,25 +30,22 @@ pub fn grid_rect(grid: &ModulationGrid) -> Result<Rect> {
     Rect::new(grid.origin, [far(0, grid.nx), far(1, grid.ny)])
 }
 
-/// Per-node gain `(1 + kappa) (cos phi, sin phi)` of `grid`'s modulation, on the same nodes.
-/// Errors: a grid [`Grid::new`] refuses. O(nodes).
-pub fn modulation_gains(grid: &ModulationGrid) -> Result<Grid<[f64; 2]>> {
+/// Per-node gain `(1 + kappa) (cos phi, sin phi)` (`DVec2::from_angle(phi)` scaled) of `grid`'s
+/// modulation, on the same nodes. Errors: a grid [`Grid::new`] refuses. O(nodes).
+pub fn modulation_gains(grid: &ModulationGrid) -> Result<Grid<DVec2>> {
     let gains = grid
         .phi
         .iter()
         .zip(&grid.kappa)
-        .map(|(&phi, &kappa)| {
-            let (s, c) = phi.sin_cos();
-            [(1.0 + kappa) * c, (1.0 + kappa) * s]
-        })
+        .map(|(&phi, &kappa)| (1.0 + kappa) * DVec2::from_angle(phi))
         .collect();
     Grid::new(grid_rect(grid)?, grid.nx, grid.ny, gains)
 }
 
 impl GridField<'_> {
     /// Bilinear gain at `x`; `(1, 0)` (identity) outside the grid. O(1).
-    pub fn gain(&self, x: [f64; 2]) -> [f64; 2] {
-        self.gains.sample(x).unwrap_or([1.0, 0.0])
+    pub fn gain(&self, x: [f64; 2]) -> DVec2 {
+        self.gains.sample(x).unwrap_or(DVec2::X)
     }
 }
 
@@ -62,7 +62,6 @@ impl Dynamics for GridField<'_> {
         let mut f = [0.0; 2];
         self.base.velocity_into(x, &mut f);
         let (Some(&x0), Some(&x1)) = (x.first(), x.get(1)) else { return };
-        let [c, s] = self.gain([x0, x1]);
-        out[..2].copy_from_slice(&[c * f[0] - s * f[1], s * f[0] + c * f[1]]);
+        out[..2].copy_from_slice(&self.gain([x0, x1]).rotate(DVec2::from(f)).to_array());
     }
 }

@@ -15,6 +15,8 @@
 //! new grid is shown at once with the previous lines, and the new lines are traced on over the next
 //! frames ([`StreamlineBuild`]) and replace them when complete, equal to a blocking rebuild's.
 
+use glam::DVec2;
+
 use crate::clock;
 use crate::dynamics::{BaseDynamics, Dynamics as _};
 use crate::field::{
@@ -74,7 +76,7 @@ pub struct FieldData {
     /// Effective modulation on the grid over `domain`.
     pub grid: ModulationGrid,
     /// [`modulation_gains`] of `grid`.
-    pub gains: Grid<[f64; 2]>,
+    pub gains: Grid<DVec2>,
     /// Streamlines of the reshaped flow.
     pub lines: Vec<Streamline>,
     /// Wall time of the last rebuild (ms): grid plus streamlines.
@@ -83,7 +85,7 @@ pub struct FieldData {
     pub grid_ms: f64,
     /// Gains the streamlines around each node were traced with (the reference for
     /// [`TRACE_TOLERANCE`]): every kept line point's neighbouring nodes are within the tolerance of it.
-    traced_gains: Vec<[f64; 2]>,
+    traced_gains: Vec<DVec2>,
     /// Share of the separation cells retraced by the last update, `None` after a full rebuild.
     pub respaced: Option<f32>,
     /// The GP means behind `grid` (`None` for an empty model).
@@ -181,8 +183,8 @@ fn zero_grid(origin: [f64; 2], step: [f64; 2], nx: usize, ny: usize) -> Modulati
 }
 
 /// The gains of `grid`, or the identity over `domain` when the grid is degenerate.
-fn gains_of(grid: &ModulationGrid, domain: Rect) -> Grid<[f64; 2]> {
-    modulation_gains(grid).unwrap_or_else(|_| Grid::constant(domain, [1.0, 0.0]))
+fn gains_of(grid: &ModulationGrid, domain: Rect) -> Grid<DVec2> {
+    modulation_gains(grid).unwrap_or_else(|_| Grid::constant(domain, DVec2::X))
 }
 
 /// Streamline settings starting at `seeds` (none: the rect centre for a full build; a respace seeds
@@ -228,8 +230,8 @@ impl RenderCache {
             domain: visible,
             scale,
             grid: zero_grid(visible.min(), [1.0, 1.0], 2, 2),
-            gains: Grid::constant(visible, [1.0, 0.0]),
-            traced_gains: vec![[1.0, 0.0]; 4],
+            gains: Grid::constant(visible, DVec2::X),
+            traced_gains: vec![DVec2::X; 4],
             lines: Vec::new(),
             build_ms: 0.0,
             grid_ms: 0.0,
@@ -299,11 +301,12 @@ impl RenderCache {
         let Some(params) = spacing_params(Vec::new(), key.coarse) else { return false };
         let Ok(mut changed) = ChangedCells::new(&rect, d_sep) else { return false };
         let mut moved = Vec::new();
+        let (origin_v, step_v) = (DVec2::from(origin), DVec2::from(step));
         for (k, (g, t)) in gains.values().iter().zip(&d.traced_gains).enumerate() {
-            if (g[0] - t[0]).abs().max((g[1] - t[1]).abs()) > TRACE_TOLERANCE {
+            if (*g - *t).abs().max_element() > TRACE_TOLERANCE {
                 // Bilinear interpolation spreads a node's value over the cells one step around it.
-                let x = [origin[0] + (k % nx) as f64 * step[0], origin[1] + (k / nx) as f64 * step[1]];
-                changed.mark_box([x[0] - step[0], x[1] - step[1]], [x[0] + step[0], x[1] + step[1]]);
+                let x = origin_v + DVec2::new((k % nx) as f64, (k / nx) as f64) * step_v;
+                changed.mark_box((x - step_v).to_array(), (x + step_v).to_array());
                 moved.push(k);
             }
         }
