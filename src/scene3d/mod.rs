@@ -109,8 +109,10 @@ struct Build {
     fingerprint: u64,
     trajectories: Vec<Trajectory3>,
     volume: VolumeBuild,
-    /// The model's prior variance and the level `ALTERED_VARIANCE sigma_f^2`.
+    /// The level `ALTERED_VARIANCE sigma_f^2`.
     iso: f64,
+    /// Wall time of the last rollout (ms), to plan the next.
+    last_rollout_ms: f64,
 }
 
 /// The 3-D view's derived data for one model (see the module docs). Rebuilt when the caller's
@@ -188,9 +190,18 @@ impl Scene {
         }
         let params = rollout_params()?;
         if let Some(build) = self.build.as_mut() {
+            // Predictive: after the first rollout of a call, none starts that would end past the
+            // deadline if it took as long as the previous one.
+            let mut first = true;
             while build.trajectories.len() < starts.len() {
+                let t0 = clock::now_ms();
+                if !first && t0 + build.last_rollout_ms > deadline {
+                    break;
+                }
                 let start = starts[build.trajectories.len()];
                 build.trajectories.push(trajectory(model, start, &params));
+                build.last_rollout_ms = clock::now_ms() - t0;
+                first = false;
                 if clock::now_ms() >= deadline {
                     break;
                 }
@@ -207,7 +218,7 @@ impl Scene {
         if let Some(build) =
             self.build.take_if(|b| b.trajectories.len() >= starts.len() && b.volume.progress() >= 1.0)
         {
-            let Build { fingerprint: built_for, trajectories, volume, iso } = build;
+            let Build { fingerprint: built_for, trajectories, volume, iso, .. } = build;
             self.trajectories = trajectories;
             self.mesh = volume.finish().map(|v| extract(&v, iso)).transpose()?.unwrap_or_default();
             self.mesh_revision += 1;
@@ -246,7 +257,8 @@ fn start_build(model: &GpMds, fingerprint: u64, bounds: ([f64; 3], [f64; 3])) ->
         ((extent / step).ceil() as usize + 1).clamp(8, MAX_NODES_PER_AXIS)
     });
     let volume = VolumeBuild::new(DVec3::from_array(bounds.0), DVec3::from_array(bounds.1), dims)?;
-    Ok(Build { fingerprint, trajectories: Vec::new(), volume, iso: ALTERED_VARIANCE * gp.signal_std.powi(2) })
+    let iso = ALTERED_VARIANCE * gp.signal_std.powi(2);
+    Ok(Build { fingerprint, trajectories: Vec::new(), volume, iso, last_rollout_ms: 0.0 })
 }
 
 /// The GP's latent predictive variance at `x`: `prior` where no training point is within the
