@@ -63,34 +63,35 @@ pub fn session() -> Result<Session> {
     Ok(session)
 }
 
+/// Copy `copy` (>= 1) of the spiral as training pairs: turned about `z` by `47 copy` degrees and
+/// shrunk by up to a third, velocities by finite differences. O(samples).
+pub fn turned_spiral(copy: usize) -> Vec<TrainingPair> {
+    let (turn, shrink) = (47f64.to_radians() * copy as f64, 1.0 - 0.33 * (copy % 7) as f64 / 6.0);
+    let (s, c) = turn.sin_cos();
+    let moved =
+        |p: [f64; 3]| [shrink * (c * p[0] - s * p[1]), shrink * (s * p[0] + c * p[1]), p[2] * (0.6 + 0.4 * shrink)];
+    demonstration()
+        .windows(2)
+        .map(|w| {
+            let (a, b) = (moved(w[0].1), moved(w[1].1));
+            let dt = w[1].0 - w[0].0;
+            let xdot = std::array::from_fn::<f64, 3, _>(|k| (b[k] - a[k]) / dt);
+            TrainingPair { x: a.to_vec(), xdot: xdot.to_vec() }
+        })
+        .collect()
+}
+
 /// The example with more demonstrations until its GP holds at least `min_m` points (for the 3-D
-/// benchmark): copies of the spiral turned about `z` by multiples of 47 degrees and shrunk by up to
-/// a third, offered as pairs (velocities by finite differences), at most 60 of them, stopping within
-/// ten pairs of reaching `min_m`. O(copies * M^2).
+/// benchmark): [`turned_spiral`] copies 1, 2, ... (at most 60), each one stroke, offered ten pairs at a
+/// time so the GP stops growing within ten pairs of `min_m`. O(copies * M^2).
 pub fn dense_session(min_m: usize) -> Result<Session> {
     let mut session = session()?;
     for copy in 1..=60 {
         if session.model().len() >= min_m {
             break;
         }
-        let (turn, shrink) = (47f64.to_radians() * copy as f64, 1.0 - 0.33 * (copy % 7) as f64 / 6.0);
-        let (s, c) = turn.sin_cos();
-        let moved = |p: [f64; 3]| {
-            [shrink * (c * p[0] - s * p[1]), shrink * (s * p[0] + c * p[1]), p[2] * (0.6 + 0.4 * shrink)]
-        };
-        let path = demonstration();
-        let pairs = path
-            .windows(2)
-            .map(|w| {
-                let (a, b) = (moved(w[0].1), moved(w[1].1));
-                let dt = w[1].0 - w[0].0;
-                let xdot = std::array::from_fn::<f64, 3, _>(|k| (b[k] - a[k]) / dt);
-                TrainingPair { x: a.to_vec(), xdot: xdot.to_vec() }
-            })
-            .collect::<Vec<_>>();
-        // Offered ten pairs at a time, so the GP stops growing soon after `min_m`.
         session.begin_stroke()?;
-        for chunk in pairs.chunks(10) {
+        for chunk in turned_spiral(copy).chunks(10) {
             session.push_pairs(chunk.to_vec())?;
             if session.model().len() >= min_m {
                 break;

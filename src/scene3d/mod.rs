@@ -99,6 +99,13 @@ pub struct OrbitReport {
     /// Longest scene step of a frame while the scene was built after loading (wall ms): what
     /// rebuilding trajectories and surface adds to a frame at most.
     pub build_max: Option<f32>,
+    /// After the orbit, one more stroke (a spiral copy) is offered: the GP size then, the longest
+    /// scene step of a frame while the scene was rebuilt for it (wall ms), and the frames it took.
+    pub stroke_m: usize,
+    /// See [`OrbitReport::stroke_m`].
+    pub stroke_build_max: Option<f32>,
+    /// See [`OrbitReport::stroke_m`].
+    pub stroke_frames: usize,
     /// All frames measured.
     pub done: bool,
 }

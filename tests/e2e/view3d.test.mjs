@@ -183,7 +183,7 @@ test('phone at scale 2: touch orbits, a pinch zooms, a touch stroke on the plane
   }
 });
 
-test('orbit benchmark: M >= 500, frame CPU p95 while orbiting and the longest scene step per frame', async () => {
+test('orbit benchmark: M >= 500, frame CPU while orbiting, the longest scene step of a frame at load and after a stroke', async () => {
   const { page, errors, close } = await open(WINDOWS.laptop, 1, 'bench=orbit');
   try {
     await page.waitForFunction(
@@ -196,6 +196,8 @@ test('orbit benchmark: M >= 500, frame CPU p95 while orbiting and the longest sc
     assert.ok(report.m >= 500, JSON.stringify(report));
     assert.equal(report.frames, 180);
     assert.ok(report.p95 > 0 && report.build_max > 0, JSON.stringify(report));
+    // The stroke after the orbit grew the GP and its rebuild was spread over frames.
+    assert.ok(report.stroke_m > report.m && report.stroke_frames > 1 && report.stroke_build_max > 0, JSON.stringify(report));
     assert.deepEqual(errors, []);
   } finally {
     await close();

@@ -51,8 +51,8 @@ impl ViewKind {
     }
 }
 
-/// The slicing plane: `axis`-aligned (0 = x, 1 = y, 2 = z), the surface kept where the coordinate
-/// is at most `at` (as a fraction 0..1 of the shown box).
+/// The slicing plane: `axis`-aligned (0 = x, 1 = y, 2 = z) at `at` (a fraction 0..1 of the shown box);
+/// the surface is kept on the plane's far side from the camera, so the cut opens it to the view.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Slice {
     /// Slicing on.
@@ -344,7 +344,14 @@ impl Space {
         let rect = ui.max_rect();
         let building = !self.scene.is_current(self.fingerprint());
         if let Some(bench) = self.bench.as_mut() {
-            self.camera.orbit(bench.tick(cpu_ms, building), 0.0);
+            let tick = bench.tick(cpu_ms, building);
+            self.camera.orbit(tick.turn, 0.0);
+            if tick.add_stroke {
+                match self.session.add_pairs(fig1::turned_spiral(61)) {
+                    Ok(_) => bench.stroke_added(self.session.model().len()),
+                    Err(e) => messages.fail(e),
+                }
+            }
             if !bench.done() {
                 ui.ctx().request_repaint();
             }

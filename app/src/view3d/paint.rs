@@ -39,8 +39,8 @@ enum Shape {
 /// What painting keeps between frames.
 #[derive(Default)]
 pub struct PaintCache {
-    /// The sliced surface for (mesh revision, slice), if slicing is on.
-    sliced: Option<(u64, Slice, TriMesh)>,
+    /// The sliced surface for (mesh revision, slice, slice normal), if slicing is on.
+    sliced: Option<(u64, Slice, DVec3, TriMesh)>,
     shapes: Vec<(f32, Shape)>,
     /// Last frame's counts (for the status).
     pub drawn_triangles: usize,
@@ -143,7 +143,7 @@ impl Space {
         let triangles = if self.show_surface {
             self.update_slice();
             let mesh = match (&self.paint.sliced, self.slice.on) {
-                (Some((_, _, m)), true) => m,
+                (Some((_, _, _, m)), true) => m,
                 _ => self.scene.mesh(),
             };
             surface_shapes(&proj, mesh, &mut shapes)
@@ -168,9 +168,9 @@ impl Space {
             return;
         }
         let key = (self.scene.mesh_revision(), self.slice);
-        if self.paint.sliced.as_ref().is_none_or(|(r, s, _)| (*r, *s) != key) {
-            let (point, normal) = slice_plane(self.slice, self.bounds);
-            self.paint.sliced = Some((key.0, key.1, self.scene.mesh().clipped(point, normal)));
+        let (point, normal) = slice_plane(self.slice, self.bounds, self.camera.eye());
+        if self.paint.sliced.as_ref().is_none_or(|(r, s, n, _)| (*r, *s, *n) != (key.0, key.1, normal)) {
+            self.paint.sliced = Some((key.0, key.1, normal, self.scene.mesh().clipped(point, normal)));
         }
     }
 
@@ -213,7 +213,7 @@ impl Space {
             square(proj, plane.point, plane.normal, half, PLANE, out);
         }
         if self.slice.on && self.show_surface {
-            let (point, normal) = slice_plane(self.slice, self.bounds);
+            let (point, normal) = slice_plane(self.slice, self.bounds, self.camera.eye());
             let centre = 0.5 * (DVec3::from_array(self.bounds.0) + DVec3::from_array(self.bounds.1));
             let point = centre + (point - centre).dot(normal) * normal;
             square(proj, point, normal, half, SLICE, out);
@@ -369,10 +369,12 @@ fn emit(mesh: &mut Mesh, shape: Shape) {
     }
 }
 
-/// The slicing plane of `slice` over `bounds` (point, normal): the surface is kept below it.
-fn slice_plane(slice: Slice, bounds: ([f64; 3], [f64; 3])) -> (DVec3, DVec3) {
+/// The slicing plane of `slice` over `bounds` (point, normal), the normal toward the `eye`: the
+/// surface is kept on the far side of the plane, so the cut opens it toward the camera.
+fn slice_plane(slice: Slice, bounds: ([f64; 3], [f64; 3]), eye: DVec3) -> (DVec3, DVec3) {
     let axis = slice.axis.min(2);
     let mut point = DVec3::from_array(bounds.0);
     point[axis] += slice.at.clamp(0.0, 1.0) * (bounds.1[axis] - bounds.0[axis]);
-    (point, DVec3::AXES[axis])
+    let normal = DVec3::AXES[axis];
+    (point, if (eye - point).dot(normal) < 0.0 { -normal } else { normal })
 }
