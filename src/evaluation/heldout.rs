@@ -4,7 +4,8 @@
 //! For a data set with demonstrations `1..K` and a held-out `k`:
 //! 1. SEDS ([`crate::seds::Seds::fit`], the given [`SedsParams`]) on every `subsample`-th normalised
 //!    sample of the `K - 1` others (as [`super::fit_base`] does with all of them);
-//! 2. GP-MDS over it trained on demonstration `k` only ([`super::train_gpmds`]);
+//! 2. GP-MDS over it trained on demonstration `k` only ([`super::train_gpmds`]), after the optional
+//!    [`Anchors`] from the others ([`super::EvalParams::held_out_anchors`], off by default);
 //! 3. every demonstration reproduced by both systems ([`super::reproduce`], horizon
 //!    `horizon_factor T_j`): DTWD of demonstration `k` (the **held-out** score), mean DTWD over the
 //!    others (the **others** score), and the [`ReachStats`] of all `K` reproductions.
@@ -15,10 +16,11 @@
 
 use super::{
     BaseChoice, CheckedEvalParams, EvalParams, Evaluation, ReachStats, Trained, assess, dtwd, fit_base,
-    reproduce, train_gpmds,
+    offer_demonstrations, reproduce,
 };
 use crate::dynamics::{BaseDynamics, Dynamics};
 use crate::error::{Error, Result};
+use crate::model::GpMds;
 use crate::recorded::Demonstration2;
 use crate::scaling::Scaled;
 use crate::seds::SedsParams;
@@ -27,6 +29,90 @@ use crate::seds::SedsParams;
 pub const OTHERS_FACTOR: f64 = 1.2;
 /// Absolute tolerance of the "others stay" test, data units (0.5 mm for LASA).
 pub const OTHERS_SLACK: f64 = 0.5;
+
+/// What GP-MDS holds before the held-out demonstration is offered (issue 11, "Held-out: anchors" in
+/// EVALUATION.md). SEDS was fitted to the other demonstrations, so their samples are the base's own
+/// training data, known wherever the held-out protocol stands for the seed's Fig. 3 use.
+///
+/// An *anchor* is a GP row `(u, theta = 0)` ([`GpMds::insert_trained`], no selection) at a
+/// normalised sample `u` of another demonstration: `M(u) = I`, so the posterior mean is pulled to the
+/// identity where the base is taken to be right, and the held-out correction cannot spread there at
+/// full strength. Each other demonstration's anchors form one stroke of their own, so the funnel's skip
+/// rule (no funnel row within its offset of another stroke's row) applies to them. Cost: one O(M^2)
+/// insertion per anchor.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum Anchors {
+    /// Nothing: GP-MDS learns from the held-out demonstration alone (the committed protocol).
+    #[default]
+    Off,
+    /// theta = 0 at every `n`-th sample (`n >= 1`) of each other demonstration (`n = 5`: the samples
+    /// SEDS was fitted to).
+    Every(usize),
+    /// theta = 0 at every `subsample`-th sample of the first and of the last `fraction` (in `(0, 0.5]`)
+    /// of each other demonstration's samples (where LASA's starts fan out and failures begin).
+    Ends(f64),
+    /// The other demonstrations offered first as ordinary demonstrations ([`super::train_gpmds`]'s
+    /// strokes: selection, funnel and rest rule as usual, so their rows carry the modulation from
+    /// SEDS to the recorded velocity), then the held-out one.
+    Offer,
+}
+
+impl Anchors {
+    /// Errors: [`Error::OutOfRange`] for `Every(0)` or an `Ends` fraction outside `(0, 0.5]`. O(1).
+    pub fn check(&self) -> Result<()> {
+        match *self {
+            Anchors::Every(0) => Err(Error::OutOfRange { what: "anchor step", value: 0.0, allowed: ">= 1" }),
+            Anchors::Ends(f) if !(f > 0.0 && f <= 0.5) => {
+                Err(Error::OutOfRange { what: "anchor end fraction", value: f, allowed: "(0, 0.5]" })
+            }
+            _ => Ok(()),
+        }
+    }
+
+    /// Puts the anchors from `others` into `model` (normalised units about `attractor`); returns
+    /// the number of GP rows it holds afterwards. Errors: those of the insertions and offers.
+    fn insert(
+        &self,
+        model: &mut GpMds,
+        others: &[Demonstration2],
+        attractor: [f64; 2],
+        params: &CheckedEvalParams,
+    ) -> Result<usize> {
+        let p = params.get();
+        let zero = vec![0.0; model.modulation().theta_len()];
+        let anchor_at = |model: &mut GpMds, x: &[f64; 2]| {
+            let u = [(x[0] - attractor[0]) / p.scale, (x[1] - attractor[1]) / p.scale];
+            model.insert_trained(&u, &zero)
+        };
+        match *self {
+            Anchors::Off => {}
+            Anchors::Every(n) => {
+                for demo in others {
+                    model.begin_stroke();
+                    for x in demo.pos.iter().step_by(n) {
+                        anchor_at(model, x)?;
+                    }
+                }
+            }
+            Anchors::Ends(fraction) => {
+                for demo in others {
+                    model.begin_stroke();
+                    let len = demo.pos.len();
+                    let end = (fraction * len as f64).ceil() as usize;
+                    for (i, x) in demo.pos.iter().enumerate().step_by(p.subsample) {
+                        if i < end || i + end >= len {
+                            anchor_at(model, x)?;
+                        }
+                    }
+                }
+            }
+            Anchors::Offer => {
+                offer_demonstrations(model, others, attractor, params)?;
+            }
+        }
+        Ok(model.len())
+    }
+}
 
 /// The result of one held-out choice.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -47,8 +133,11 @@ pub struct HeldOutRun {
     pub reach_gpmds: ReachStats,
     /// Samples offered to GP-MDS (from the held-out demonstration).
     pub collected: usize,
-    /// Samples it selected.
+    /// GP rows the held-out demonstration added (its selected samples and their funnel rows, net of
+    /// rows it displaced); the [`Anchors`] are not counted.
     pub selected: usize,
+    /// GP rows before the held-out demonstration was offered ([`Anchors`]; 0 when off).
+    pub anchors: usize,
 }
 
 /// Held-out runs of one data set, their means and the three tests.
@@ -130,7 +219,7 @@ pub fn held_out_run(
             got: demos.len(),
         });
     }
-    let (params, base, trained) = held_out_systems(demos, attractor, params, seds, k)?;
+    let (params, base, trained, anchors) = held_out_systems(demos, attractor, params, seds, k)?;
     let fair = params.get().fair_factor;
     let score = |field: &dyn Dynamics| -> Result<(f64, f64, ReachStats)> {
         let (mut held_out, mut others, mut reach) = (0.0, 0.0, ReachStats::default());
@@ -158,6 +247,7 @@ pub fn held_out_run(
         reach_gpmds,
         collected: trained.collected,
         selected: trained.selected,
+        anchors,
     })
 }
 
@@ -172,20 +262,21 @@ pub fn held_out_evaluation(
     k: usize,
 ) -> Result<Evaluation> {
     let no_displaced = EvalParams { displaced: None, ..params.get().clone() }.check()?;
-    let (params, base, trained) = held_out_systems(demos, attractor, &no_displaced, seds, k)?;
+    let (params, base, trained, _) = held_out_systems(demos, attractor, &no_displaced, seds, k)?;
     assess(base, trained, demos, &params)
 }
 
 /// Steps 1 and 2 of the module docs for held-out demonstration `k`: the settings with `seds` as the
-/// base, SEDS fitted on the others and GP-MDS trained over it on demonstration `k`. Errors: `k`
-/// out of range, and those of the steps.
+/// base, SEDS fitted on the others and GP-MDS trained over it on demonstration `k` after the
+/// [`Anchors`] of the settings, and the number of GP rows those took. [`Trained::selected`] counts the
+/// held-out demonstration's rows only. Errors: `k` out of range, and those of the steps.
 fn held_out_systems(
     demos: &[Demonstration2],
     attractor: [f64; 2],
     params: &CheckedEvalParams,
     seds: &SedsParams,
     k: usize,
-) -> Result<(CheckedEvalParams, Scaled<BaseDynamics>, Trained)> {
+) -> Result<(CheckedEvalParams, Scaled<BaseDynamics>, Trained, usize)> {
     let Some(held) = demos.get(k) else {
         return Err(Error::IndexOutOfBounds { index: k, len: demos.len() });
     };
@@ -193,8 +284,13 @@ fn held_out_systems(
     let others: Vec<Demonstration2> =
         demos.iter().enumerate().filter(|&(j, _)| j != k).map(|(_, d)| d.clone()).collect();
     let base = fit_base(&others, attractor, &params)?;
-    let trained = train_gpmds(&base, std::slice::from_ref(held), &params)?;
-    Ok((params, base, trained))
+    let p = params.get();
+    let mut model = GpMds::new(base.inner().clone(), p.model)?;
+    let anchors = p.held_out_anchors.insert(&mut model, &others, attractor, &params)?;
+    let collected = offer_demonstrations(&mut model, std::slice::from_ref(held), attractor, &params)?;
+    let selected = model.len().saturating_sub(anchors);
+    let model = Scaled::new(model, p.scale, attractor.to_vec())?;
+    Ok((params, base, Trained { model, collected, selected }, anchors))
 }
 
 /// [`held_out_run`] for every `k` in `which` (all demonstrations if `None`), summarised. Cost: one run
@@ -281,6 +377,44 @@ mod tests {
     }
 
     #[test]
+    fn anchors_enter_the_gp_before_the_held_out_demonstration() {
+        let demos = demos();
+        let (params, seds) = setting();
+        let with =
+            |anchors| EvalParams { held_out_anchors: anchors, ..params.get().clone() }.check().unwrap();
+        let (_, _, plain, none) = held_out_systems(&demos, [0.0, 0.0], &params, &seds, 3).unwrap();
+        assert_eq!(none, 0);
+        assert_eq!(plain.selected, plain.model.inner().len());
+        // Every 5th of the three others' 200 samples: 3 x 40 rows at their positions, theta = 0.
+        let (_, _, trained, anchors) =
+            held_out_systems(&demos, [0.0, 0.0], &with(Anchors::Every(5)), &seds, 3).unwrap();
+        let model = trained.model.inner();
+        assert_eq!(anchors, 120);
+        assert_eq!(model.len(), anchors + trained.selected);
+        assert!(trained.selected >= 1, "the held-out demonstration still adds rows");
+        let expected = demos[..3].iter().flat_map(|d| d.pos.iter().step_by(5));
+        for (i, x) in expected.enumerate() {
+            let (u, theta) = model.training_point(i);
+            assert_eq!(u, x.as_slice(), "anchor {i} at its sample (scale 1, attractor 0)");
+            assert!(theta.iter().all(|&t| t == 0.0), "anchor {i}: theta {theta:?}");
+        }
+        assert!((anchors..model.len()).any(|i| model.training_point(i).1[0] != 0.0));
+        // The first and last 15% (30 of 200 samples) at every 5th sample: 6 + 6 per demonstration.
+        let (_, _, _, ends) =
+            held_out_systems(&demos, [0.0, 0.0], &with(Anchors::Ends(0.15)), &seds, 3).unwrap();
+        assert_eq!(ends, 3 * 12);
+        // Offered as demonstrations: the selection keeps some, each with its SEDS-to-data target.
+        let (_, _, offered, rows) =
+            held_out_systems(&demos, [0.0, 0.0], &with(Anchors::Offer), &seds, 3).unwrap();
+        assert!(rows >= 1 && rows < 120, "{rows} rows from the others");
+        assert!((0..rows).any(|i| offered.model.inner().training_point(i).1[0] != 0.0));
+        let run = held_out_run(&demos, [0.0, 0.0], &with(Anchors::Every(5)), &seds, 3).unwrap();
+        assert_eq!((run.anchors, run.selected), (120, trained.selected));
+        assert!(EvalParams { held_out_anchors: Anchors::Every(0), ..params.get().clone() }.check().is_err());
+        assert!(EvalParams { held_out_anchors: Anchors::Ends(0.6), ..params.get().clone() }.check().is_err());
+    }
+
+    #[test]
     fn summaries_average_runs_and_apply_the_tests() {
         let reach = |fair| ReachStats { rollouts: 4, reached: fair, fair, ..ReachStats::default() };
         let run = |k, h: f64, o: f64, fair| HeldOutRun {
@@ -293,6 +427,7 @@ mod tests {
             reach_gpmds: reach(fair),
             collected: 10,
             selected: 3,
+            anchors: 0,
         };
         let s = HeldOutSummary::new(vec![run(0, 1.0, 1.4, 4), run(1, 2.0, 1.6, 4)]).unwrap();
         assert!((s.held_out_gpmds - 1.5).abs() < 1e-12 && (s.others_gpmds - 1.5).abs() < 1e-12);

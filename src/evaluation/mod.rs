@@ -34,7 +34,7 @@ mod table;
 
 pub use crate::convergence::{CellVerdict, VerdictCounts};
 pub use displaced::{Convergence, DisplacedParams, Integrator};
-pub use heldout::{HeldOutRun, HeldOutSummary, held_out, held_out_evaluation};
+pub use heldout::{Anchors, HeldOutRun, HeldOutSummary, held_out, held_out_evaluation};
 pub use reach::ReachStats;
 pub use table::{
     DisplacedRow, HeldOutRow, MEAN_LABEL, ShapeRow, Targets, convergence_table, csv_header, held_out_table,
@@ -83,6 +83,9 @@ pub struct EvalParams {
     pub fair_factor: f64,
     /// The displaced-start protocol run by [`assess`] (`None`: skipped).
     pub displaced: Option<DisplacedParams>,
+    /// What the held-out protocol puts into GP-MDS before the held-out demonstration
+    /// ([`Anchors`]; [`Anchors::Off`] by default). The main protocol ignores it.
+    pub held_out_anchors: Anchors,
 }
 
 impl Default for EvalParams {
@@ -103,6 +106,7 @@ impl Default for EvalParams {
             horizon_factor: 3.0,
             fair_factor: 3.0,
             displaced: Some(DisplacedParams::default()),
+            held_out_anchors: Anchors::Off,
         }
     }
 }
@@ -146,6 +150,7 @@ impl EvalParams {
         if self.subsample == 0 {
             return Err(Error::OutOfRange { what: "subsample", value: 0.0, allowed: ">= 1" });
         }
+        self.held_out_anchors.check()?;
         Ok(CheckedEvalParams(self.clone()))
     }
 }
@@ -230,6 +235,20 @@ pub fn train_gpmds(
     let p = params.get();
     let attractor = [base.offset()[0], base.offset()[1]];
     let mut model = GpMds::new(base.inner().clone(), p.model)?;
+    let collected = offer_demonstrations(&mut model, demos, attractor, params)?;
+    let selected = model.len();
+    Ok(Trained { model: Scaled::new(model, p.scale, attractor.to_vec())?, collected, selected })
+}
+
+/// The offering part of [`train_gpmds`] on an existing model: one stroke per demonstration (with its
+/// median speed), every `subsample`-th normalised sample offered in time order. Returns the number
+/// offered. Cost: one [`GpMds::offer`] per offered sample, O(M^2) per selected one.
+pub(crate) fn offer_demonstrations(
+    model: &mut GpMds,
+    demos: &[Demonstration2],
+    attractor: [f64; 2],
+    params: &CheckedEvalParams,
+) -> Result<usize> {
     let mut collected = 0;
     for stroke in normalised_samples(demos, attractor, params) {
         model.begin_stroke();
@@ -239,8 +258,7 @@ pub fn train_gpmds(
             collected += 1;
         }
     }
-    let selected = model.len();
-    Ok(Trained { model: Scaled::new(model, p.scale, attractor.to_vec())?, collected, selected })
+    Ok(collected)
 }
 
 /// Median of `|xdot|` over a stroke's samples (0 for none). O(n log n).

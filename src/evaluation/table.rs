@@ -587,6 +587,7 @@ mod tests {
             reach_gpmds: reach(6),
             collected: 200,
             selected: 20,
+            anchors: 0,
         };
         HeldOutRow { name: name.into(), summary: HeldOutSummary::new(vec![run]).unwrap() }
     }

@@ -30,6 +30,10 @@ usage: gpmds-eval --lasa DIR [--shape NAME]... [--base linear|seds] [--out DIR] 
   --funnel D,DEG[,MAXDEG]  funnel: virtual samples D length scales beside each selected sample,
                     turned DEG degrees towards it, skipped where their target is more than MAXDEG
                     from the sample's (default 0.3,35,60; 180: no bound), or `off`
+  --heldout-anchors A  held-out protocol: before the held-out demonstration, GP-MDS gets theta = 0
+                    rows at every Nth sample of the other demonstrations (every:N), at every 5th of
+                    their first and last fraction F (ends:F), or the others offered as ordinary
+                    demonstrations (offer); default off
   --no-plots        skip the PNG figures
   -h, --help        show this text";
 
@@ -100,6 +104,8 @@ pub struct Args {
     pub branch: Option<gpmds::model::AngleBranch>,
     /// Funnel override: `Some(None)` switches it off.
     pub funnel: Option<Option<gpmds::model::FunnelParams>>,
+    /// What the held-out protocol puts into GP-MDS before the held-out demonstration.
+    pub held_out_anchors: gpmds::evaluation::Anchors,
     /// Protocols to run.
     pub protocol: Protocol,
     /// Held-out demonstrations (0-based); `None`: all.
@@ -144,6 +150,7 @@ pub fn parse(args: impl IntoIterator<Item = std::ffi::OsString>) -> Result<Comma
     let mut funnel = None;
     let mut protocol = Protocol::Main;
     let mut held_out: Option<Vec<usize>> = None;
+    let mut held_out_anchors = gpmds::evaluation::Anchors::Off;
     let mut direction_only = false;
     let mut displaced = true;
     let mut displaced_rk4 = false;
@@ -239,6 +246,10 @@ pub fn parse(args: impl IntoIterator<Item = std::ffi::OsString>) -> Result<Comma
                 };
                 held_out.get_or_insert_with(Vec::new).push(k);
             }
+            Long("heldout-anchors") => {
+                let v = text(parser.value().map_err(|e| e.to_string())?, "--heldout-anchors")?;
+                held_out_anchors = parse_anchors(&v)?;
+            }
             Long("direction-only") => direction_only = true,
             Long("no-displaced") => displaced = false,
             Long("displaced-rk4") => displaced_rk4 = true,
@@ -275,6 +286,7 @@ pub fn parse(args: impl IntoIterator<Item = std::ffi::OsString>) -> Result<Comma
         stroke_rest_ratio,
         branch,
         funnel,
+        held_out_anchors,
         protocol,
         held_out,
         direction_only,
@@ -284,6 +296,20 @@ pub fn parse(args: impl IntoIterator<Item = std::ffi::OsString>) -> Result<Comma
         grid,
         displaced_rk4,
     })))
+}
+
+/// `off`, `every:N`, `ends:F` or `offer` ([`gpmds::evaluation::Anchors`]), checked.
+fn parse_anchors(v: &str) -> Result<gpmds::evaluation::Anchors, String> {
+    use gpmds::evaluation::Anchors;
+    let bad = || format!("--heldout-anchors expects `off`, `every:N`, `ends:F` or `offer`, got `{v}`");
+    let anchors = match v.split_once(':') {
+        None if v == "off" => Anchors::Off,
+        None if v == "offer" => Anchors::Offer,
+        Some(("every", n)) => Anchors::Every(n.parse().map_err(|_| bad())?),
+        Some(("ends", f)) => Anchors::Ends(f.parse().map_err(|_| bad())?),
+        _ => return Err(bad()),
+    };
+    anchors.check().map(|()| anchors).map_err(|e| format!("--heldout-anchors: {e}"))
 }
 
 /// `off`, or `OFFSET,DEGREES[,MAX_DEVIATION_DEGREES]` checked by
@@ -353,6 +379,16 @@ mod tests {
         assert_eq!(a.held_out, Some(vec![6, 1]));
         assert!(a.direction_only && !a.displaced);
         assert_eq!((a.ring, a.grid), (4, 0));
+        assert_eq!(a.held_out_anchors, gpmds::evaluation::Anchors::Off);
+        use gpmds::evaluation::Anchors;
+        for (text, anchors) in
+            [("every:5", Anchors::Every(5)), ("ends:0.15", Anchors::Ends(0.15)), ("offer", Anchors::Offer)]
+        {
+            let Ok(Command::Run(a)) = run(&["--lasa", "x", "--heldout-anchors", text]) else {
+                panic!("should parse {text}")
+            };
+            assert_eq!(a.held_out_anchors, anchors);
+        }
         let Ok(Command::Run(a)) = run(&["--lasa", "x", "--funnel", "off"]) else { panic!("should parse") };
         assert_eq!(a.funnel, Some(None));
         let Ok(Command::Run(a)) = run(&["--lasa", "x", "--funnel", "0.5,30"]) else { panic!("should parse") };
@@ -383,6 +419,9 @@ mod tests {
         assert!(run(&["--lasa", "x", "--funnel", "0.3,95"]).unwrap_err().contains("angle"));
         assert!(run(&["--lasa", "x", "--protocol", "fig3"]).unwrap_err().contains("unknown protocol"));
         assert!(run(&["--lasa", "x", "--heldout-demo", "8"]).unwrap_err().contains("1..7"));
+        assert!(run(&["--lasa", "x", "--heldout-anchors", "every:0"]).unwrap_err().contains("anchor step"));
+        assert!(run(&["--lasa", "x", "--heldout-anchors", "ends:0.7"]).unwrap_err().contains("fraction"));
+        assert!(run(&["--lasa", "x", "--heldout-anchors", "all"]).unwrap_err().contains("every:N"));
         assert!(run(&["--lasa", "x", "--grid", "1"]).is_err());
         assert!(run(&["--lasa", "x", "--ring", "-2"]).is_err());
         assert_eq!(run(&["-h"]), Ok(Command::Help));

@@ -76,9 +76,16 @@ fn settings(a: &args::Args) -> Result<CheckedEvalParams, String> {
             ..DisplacedParams::default()
         })
         .map(|d| if a.displaced_rk4 { DisplacedParams { integrator: Integrator::Rk4, ..d } } else { d });
-    EvalParams { base, model, horizon_factor: a.horizon, displaced, ..defaults }
-        .check()
-        .map_err(|e| e.to_string())
+    EvalParams {
+        base,
+        model,
+        horizon_factor: a.horizon,
+        displaced,
+        held_out_anchors: a.held_out_anchors,
+        ..defaults
+    }
+    .check()
+    .map_err(|e| e.to_string())
 }
 
 /// What one run produced.
@@ -330,6 +337,11 @@ fn write_summary(a: &args::Args, params: &CheckedEvalParams, res: &Results) -> R
              means over the held-out choices; reached = reproductions of all 7 demonstrations reaching \
              fairly, summed over the choices. Test columns: per shape (mean row: shapes passing).\n\n",
         );
+        let _ = writeln!(
+            md,
+            "Before the held-out demonstration GP-MDS holds: {:?} (`--heldout-anchors`).\n",
+            params.get().held_out_anchors
+        );
         md.push_str(&held_out_table(&res.held_out));
     }
     md.push_str("\n## Targets (issue 11)\n\n");
@@ -410,13 +422,13 @@ fn settings_text(a: &args::Args, params: &CheckedEvalParams, res: &Results) -> S
 fn held_out_csv(rows: &[HeldOutRow]) -> String {
     let mut csv = String::from(
         "shape,held_out,collected,selected,held_out_seds,held_out_gpmds,others_seds,others_gpmds,\
-         reached_seds,reached_gpmds,fair_seds,fair_gpmds,rollouts\n",
+         reached_seds,reached_gpmds,fair_seds,fair_gpmds,rollouts,anchors\n",
     );
     for row in rows {
         for r in &row.summary.runs {
             let _ = writeln!(
                 csv,
-                "{},{},{},{},{:.4},{:.4},{:.4},{:.4},{},{},{},{},{}",
+                "{},{},{},{},{:.4},{:.4},{:.4},{:.4},{},{},{},{},{},{}",
                 row.name,
                 r.held_out + 1,
                 r.collected,
@@ -429,7 +441,8 @@ fn held_out_csv(rows: &[HeldOutRow]) -> String {
                 r.reach_gpmds.reached,
                 r.reach_seds.fair,
                 r.reach_gpmds.fair,
-                r.reach_seds.rollouts
+                r.reach_seds.rollouts,
+                r.anchors
             );
         }
     }
