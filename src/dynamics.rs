@@ -140,21 +140,21 @@ impl Preset {
     }
 
     /// Turning angle alpha(x) for offset `e = x - x*` (radians, |alpha| <= 80°).
-    fn turning_angle(self, e: DVec2) -> f64 {
-        let r = e.length();
+    fn turning_angle(self, e: [f64; 2]) -> f64 {
+        let r = (e[0] * e[0] + e[1] * e[1]).sqrt();
         match self {
             Preset::Spiral => 70f64.to_radians(),
             Preset::SCurve => 75f64.to_radians() * (std::f64::consts::PI * r).sin(),
             Preset::Bend => {
-                let polar = e.to_angle();
+                let polar = e[1].atan2(e[0]);
                 80f64.to_radians() * (0.5 * polar).cos() * (1.0 - (-2.0 * r * r).exp())
             }
         }
     }
 
     /// Speed gain s(x) > 0.
-    fn speed(self, e: DVec2) -> f64 {
-        let r2 = e.length_squared();
+    fn speed(self, e: [f64; 2]) -> f64 {
+        let r2 = e[0] * e[0] + e[1] * e[1];
         match self {
             Preset::Spiral => 1.0,
             Preset::SCurve => 1.0 + 0.5 / (1.0 + r2),
@@ -187,10 +187,13 @@ impl Dynamics for PresetDynamics {
         &self.attractor
     }
     fn velocity_into(&self, x: &[f64], out: &mut [f64]) {
-        // xdot = -s(e) R(alpha(e)) e, R(alpha) e as the complex product `DVec2::rotate`.
-        let e = DVec2::new(x[0], x[1]) - DVec2::from(self.attractor);
-        let rotated = DVec2::from_angle(self.preset.turning_angle(e)).rotate(e);
-        let v = -self.preset.speed(e) * rotated;
+        // xdot = -s(e) R(alpha(e)) e, R(alpha) e as the complex product `DVec2::rotate`. The offset
+        // stays an array for the presets' scalar formulas, and the speed is taken first: other
+        // arrangements of the same operations ran up to 10% slower in the rollout bench (code
+        // generation, not arithmetic; BENCHMARKS.md, "glam, third part").
+        let e = [x[0] - self.attractor[0], x[1] - self.attractor[1]];
+        let v =
+            -self.preset.speed(e) * DVec2::from_angle(self.preset.turning_angle(e)).rotate(DVec2::from(e));
         out[0] = v.x;
         out[1] = v.y;
     }

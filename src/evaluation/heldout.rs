@@ -406,7 +406,7 @@ mod tests {
         // Offered as demonstrations: the selection keeps some, each with its SEDS-to-data target.
         let (_, _, offered, rows) =
             held_out_systems(&demos, [0.0, 0.0], &with(Anchors::Offer), &seds, 3).unwrap();
-        assert!(rows >= 1 && rows < 120, "{rows} rows from the others");
+        assert!((1..120).contains(&rows), "{rows} rows from the others");
         assert!((0..rows).any(|i| offered.model.inner().training_point(i).1[0] != 0.0));
         let run = held_out_run(&demos, [0.0, 0.0], &with(Anchors::Every(5)), &seds, 3).unwrap();
         assert_eq!((run.anchors, run.selected), (120, trained.selected));

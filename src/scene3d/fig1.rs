@@ -68,8 +68,9 @@ pub fn session() -> Result<Session> {
 pub fn turned_spiral(copy: usize) -> Vec<TrainingPair> {
     let (turn, shrink) = (47f64.to_radians() * copy as f64, 1.0 - 0.33 * (copy % 7) as f64 / 6.0);
     let (s, c) = turn.sin_cos();
-    let moved =
-        |p: [f64; 3]| [shrink * (c * p[0] - s * p[1]), shrink * (s * p[0] + c * p[1]), p[2] * (0.6 + 0.4 * shrink)];
+    let moved = |p: [f64; 3]| {
+        [shrink * (c * p[0] - s * p[1]), shrink * (s * p[0] + c * p[1]), p[2] * (0.6 + 0.4 * shrink)]
+    };
     demonstration()
         .windows(2)
         .map(|w| {

@@ -336,6 +336,7 @@ fn parse_funnel(v: &str) -> Result<Option<gpmds::model::FunnelParams>, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use gpmds::evaluation::Anchors;
 
     fn run(args: &[&str]) -> Result<Command, String> {
         parse(args.iter().map(std::ffi::OsString::from))
@@ -379,8 +380,7 @@ mod tests {
         assert_eq!(a.held_out, Some(vec![6, 1]));
         assert!(a.direction_only && !a.displaced);
         assert_eq!((a.ring, a.grid), (4, 0));
-        assert_eq!(a.held_out_anchors, gpmds::evaluation::Anchors::Off);
-        use gpmds::evaluation::Anchors;
+        assert_eq!(a.held_out_anchors, Anchors::Off);
         for (text, anchors) in
             [("every:5", Anchors::Every(5)), ("ends:0.15", Anchors::Ends(0.15)), ("offer", Anchors::Offer)]
         {
