@@ -32,4 +32,16 @@ pub fn contents(ui: &mut Ui) {
     ui.label("- click a sample: select it (hover shows J1, J2 and why); Delete removes it");
     ui.label("- Ctrl+Z / Ctrl+Shift+Z: undo / redo a stroke");
     ui.label("- middle-drag or two fingers: pan; wheel or pinch: zoom");
+    ui.separator();
+    ui.label(RichText::new("3-D view (the \"3-D\" button)").strong());
+    ui.label(
+        "The seed's Fig. 1: a 3-D linear flow reshaped to follow an expanding spiral. Coloured trajectories \
+         pass through the reshaped region, grey ones never do; the grey surface is where the GP's variance \
+         is half its prior (inside it the flow may be altered), and the slice cuts it open toward you.",
+    );
+    ui.label(
+        "- Orbit: drag turns the camera; right-drag, Shift+drag or two fingers pan; wheel or pinch zoom",
+    );
+    ui.label("- Draw: strokes on the drawing plane (facing the camera through x*, or x/y/z = const)");
+    ui.label("- Launch: a click starts a trajectory on the plane; hover a sample for its J1 / J2");
 }

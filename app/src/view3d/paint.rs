@@ -292,7 +292,8 @@ fn trajectory_colour(k: usize, n: usize) -> Color32 {
     egui::ecolor::Hsva::new(h, 0.75, 1.0, 1.0).into()
 }
 
-/// The outline of a square of half-side `half` centred on `point` in the plane with `normal`.
+/// The outline of a square of half-side `half` centred on `point` in the plane with `normal`, its
+/// sides along the camera's right and up where the plane faces the camera, else along world axes.
 fn square(
     proj: &Projector,
     point: DVec3,
@@ -301,7 +302,13 @@ fn square(
     colour: Color32,
     out: &mut Vec<(f32, Shape)>,
 ) {
-    let (u, v) = normal.any_orthonormal_pair();
+    let (right, up, forward) = proj.camera.frame();
+    let (u, v) = if normal.dot(forward).abs() > 1.0 - 1e-9 {
+        (right, up)
+    } else {
+        let axis = normal.abs().max_position();
+        (DVec3::AXES[(axis + 1) % 3], DVec3::AXES[(axis + 2) % 3])
+    };
     let corners = [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0)]
         .map(|(a, b)| point + half * (a * u + b * v));
     proj.polyline(&corners, 0.0, colour, out);
