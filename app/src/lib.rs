@@ -148,6 +148,7 @@ impl GpmdsApp {
             applied_base: controls.base,
             picked: None,
             saved_rev: None,
+            saved_space_rev: None,
             persist: true,
             pending_example: None,
         };
@@ -293,7 +294,7 @@ impl GpmdsApp {
         &mut self.space
     }
 
-    /// The session of the view shown (what Save, Share and storage write).
+    /// The session of the view shown (what Save and Share write).
     fn shown_session(&self) -> &Session {
         match self.layout.view {
             ViewKind::Planar => &self.doc.session,
@@ -358,14 +359,6 @@ impl GpmdsApp {
     fn fingerprint(&self) -> u64 {
         self.doc.session.model().revision() + (self.doc.epoch << 32)
     }
-
-    /// [`Self::fingerprint`] of the view shown (what storage keys on).
-    fn shown_fingerprint(&self) -> u64 {
-        match self.layout.view {
-            ViewKind::Planar => self.fingerprint(),
-            ViewKind::Spatial => self.space.fingerprint() ^ (1 << 63),
-        }
-    }
 }
 
 impl eframe::App for GpmdsApp {
@@ -379,13 +372,25 @@ impl eframe::App for GpmdsApp {
     }
 
     /// Persists the session (as its share link) whenever it changed since the last save.
+    /// The 2-D and the 3-D session each have their own slot, and the view shown is remembered.
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
         self.layers.hint.save(storage);
-        let fingerprint = self.shown_fingerprint();
-        // Scripted pages (benchmark, examples) never overwrite the user's saved session.
-        if self.doc.persist && self.doc.saved_rev != Some(fingerprint) {
-            share_io::save_session(storage, self.shown_session());
+        // Scripted pages (benchmark, examples) never overwrite the user's saved sessions.
+        if !self.doc.persist {
+            return;
+        }
+        let fingerprint = self.fingerprint();
+        if self.doc.saved_rev != Some(fingerprint) {
+            share_io::save_session(storage, &self.doc.session);
             self.doc.saved_rev = Some(fingerprint);
+        }
+        let space = self.space.fingerprint();
+        if self.doc.saved_space_rev != Some(space) {
+            share_io::save_space_session(storage, self.space.session());
+            self.doc.saved_space_rev = Some(space);
+        }
+        if storage.get_string(share_io::VIEW_KEY).as_deref() != Some(self.layout.view.name()) {
+            storage.set_string(share_io::VIEW_KEY, self.layout.view.name().to_owned());
         }
     }
 

@@ -42,6 +42,8 @@ pub struct Document {
     pub picked: Option<usize>,
     /// Fingerprint last written to storage, and whether this page may write it at all.
     pub saved_rev: Option<u64>,
+    /// The 3-D view's fingerprint last written to storage.
+    pub saved_space_rev: Option<u64>,
     pub persist: bool,
     /// An example to load on the first frame.
     pub pending_example: Option<usize>,

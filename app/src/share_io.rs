@@ -184,6 +184,22 @@ pub fn save_session(storage: &mut dyn eframe::Storage, session: &Session) {
     storage.set_string(SESSION_KEY, encode_session(session));
 }
 
+/// Storage key of the 3-D view's session (the 2-D one keeps [`SESSION_KEY`], so neither overwrites
+/// the other) and of the view shown last (`"2d"` / `"3d"`).
+pub const SPACE_KEY: &str = "gpmds.session3d";
+/// See [`SPACE_KEY`].
+pub const VIEW_KEY: &str = "gpmds.view";
+
+/// Autosaves the 3-D view's `session` under [`SPACE_KEY`]. O(session size).
+pub fn save_space_session(storage: &mut dyn eframe::Storage, session: &Session) {
+    storage.set_string(SPACE_KEY, encode_session(session));
+}
+
+/// The autosaved 3-D session, as [`load_session`].
+pub fn load_space_session(storage: Option<&dyn eframe::Storage>) -> Option<Result<Session, ShareError>> {
+    storage?.get_string(SPACE_KEY).map(|s| decode_session(&s))
+}
+
 /// The autosaved session: `None` if there is no storage or nothing saved, `Some(Err)` if the saved
 /// text is bad (then start fresh and show the message). Web: localStorage. Native: needs eframe's
 /// `persistence` feature (without it `cc.storage` is `None`).
@@ -299,6 +315,35 @@ mod tests {
         assert_eq!(back.to_json(), s.to_json());
         eframe::Storage::set_string(&mut store, SESSION_KEY, "s1.garbage!".into());
         assert!(load_session(Some(&store)).unwrap().is_err());
+    }
+
+    #[test]
+    fn the_2d_and_3d_sessions_and_the_view_come_back_from_their_own_slots() {
+        use crate::view3d::ViewKind;
+        use eframe::App as _;
+        let mut store = MemStorage::default();
+        let mut app = crate::GpmdsApp::new();
+        app.replace_session(session());
+        app.load_fig1();
+        app.save(&mut store);
+        let (planar, spatial) = (app.session().to_json(), app.space().session().to_json());
+        assert_ne!(planar, spatial);
+        let back = crate::GpmdsApp::new().restore(Some(&store));
+        assert_eq!(back.session().to_json(), planar, "the 2-D session is not overwritten by the 3-D one");
+        assert_eq!(back.space().session().to_json(), spatial);
+        assert_eq!(back.view_kind(), ViewKind::Spatial);
+        // Back in 2-D: saved again, the 3-D slot keeps its session and the view is remembered.
+        let mut app = back;
+        app.set_view_kind(ViewKind::Planar);
+        app.save(&mut store);
+        let back = crate::GpmdsApp::new().restore(Some(&store));
+        assert_eq!(back.view_kind(), ViewKind::Planar);
+        assert_eq!(back.space().session().to_json(), spatial);
+        // A bad 3-D slot shows a message and keeps the 2-D session.
+        eframe::Storage::set_string(&mut store, SPACE_KEY, "s1.garbage!".into());
+        let back = crate::GpmdsApp::new().restore(Some(&store));
+        assert_eq!(back.session().to_json(), planar);
+        assert!(back.messages().error().is_some());
     }
 
     #[test]
