@@ -39,10 +39,17 @@ impl GpmdsApp {
         self.messages.clear_error();
     }
 
-    /// Restores the sessions from storage (the 2-D and the 3-D one, and the view shown last), then
-    /// the page's link (`#s1.…`), which wins and picks its view by its dimension. A bad link or stored
-    /// session shows a message and keeps the default session.
+    /// Restores the session from the page's link (`#s1.…`, shown in the view of its dimension) or,
+    /// without one, from storage: the 2-D and the 3-D session and the view shown last. A bad link or
+    /// stored session shows a message and keeps the default session.
     pub fn restore(mut self, storage: Option<&dyn eframe::Storage>) -> Self {
+        if let Some(found) = share_io::session_from_url() {
+            match found {
+                Ok(session) => self.replace_session(session),
+                Err(e) => self.messages.fail(AppError::from(e).context("saved session not loaded")),
+            }
+            return self;
+        }
         let saved = [share_io::load_space_session(storage), share_io::load_session(storage)];
         let view = storage.and_then(|s| s.get_string(share_io::VIEW_KEY));
         let mut failed = Vec::new();
@@ -53,12 +60,6 @@ impl GpmdsApp {
             }
         }
         self.layout.view = if view.as_deref() == Some("3d") { ViewKind::Spatial } else { ViewKind::Planar };
-        if let Some(found) = share_io::session_from_url() {
-            match found {
-                Ok(session) => self.replace_session(session),
-                Err(e) => failed.push(AppError::from(e).context("link not loaded")),
-            }
-        }
         // (After the loads: installing a session clears the message line.)
         for e in failed {
             self.messages.fail(e);

@@ -306,8 +306,9 @@ test('the session survives a reload, its share link reproduces it elsewhere, a b
   const s0 = await status();
   assert.ok(s0.selected > 0, 'earlier tests should have drawn a stroke');
   await page.waitForTimeout(2500); // the app saves (at most) once a second after a change
-  const link = await page.evaluate(() => Object.values(localStorage).find((v) => String(v).startsWith('s1.')));
-  assert.ok(link, 'no saved session in localStorage');
+  // The 2-D session's slot (the 3-D view has its own, `gpmds.session3d`: app/src/share_io.rs).
+  const link = await page.evaluate(() => localStorage.getItem('gpmds.session'));
+  assert.ok(link && link.startsWith('s1.'), `no saved 2-D session in localStorage: ${link}`);
   await page.reload({ waitUntil: 'load' });
   await page.waitForFunction(
     () => typeof window.gpmdsStatus === 'function' && JSON.parse(window.gpmdsStatus()).frames > 2,
