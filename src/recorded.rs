@@ -1,6 +1,7 @@
 //! Recorded demonstrations: time-stamped positions with their velocities, as read from data sets
 //! ([`crate::lasa`]) or user recordings ([`crate::demo_csv`]).
 
+use crate::demonstration::TrainingPair;
 use crate::error::{Error, Result, ensure_finite};
 
 /// One demonstrated trajectory in `D` dimensions: samples `(t_i, x_i, xdot_i)`, `i = 0..n`.
@@ -55,6 +56,17 @@ impl<const D: usize> Demonstration<D> {
         }
         let vel = central_differences(&t, &pos);
         Ok(Self { t, pos, vel, acc: None })
+    }
+
+    /// Every `step`-th sample as a training pair `(x_i, xdot_i)`, in order; `step = 0` counts as 1.
+    /// O(n / step).
+    pub fn training_pairs(&self, step: usize) -> Vec<TrainingPair> {
+        self.pos
+            .iter()
+            .zip(&self.vel)
+            .step_by(step.max(1))
+            .map(|(x, v)| TrainingPair { x: x.to_vec(), xdot: v.to_vec() })
+            .collect()
     }
 
     /// Number of samples.

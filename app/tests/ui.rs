@@ -16,20 +16,8 @@ fn harness() -> Harness<'static, GpmdsApp> {
     h
 }
 
-/// Left-drags along a straight line from `a` to `b` in `steps` pointer moves, one frame each.
-fn left_drag(h: &mut Harness<'_, GpmdsApp>, a: Pos2, b: Pos2, steps: usize) {
-    h.hover_at(a);
-    h.step();
-    h.drag_at(a);
-    h.step();
-    for k in 1..=steps {
-        h.hover_at(a.lerp(b, k as f32 / steps as f32));
-        h.step();
-    }
-    h.drop_at(b);
-    h.step();
-    h.run_steps(2);
-}
+mod pointer;
+use pointer::left_drag;
 
 fn button(h: &Harness<'_, GpmdsApp>, pos: Pos2, pressed: bool, button: PointerButton) {
     h.event(Event::PointerButton { pos, button, pressed, modifiers: Modifiers::NONE });

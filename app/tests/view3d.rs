@@ -8,6 +8,9 @@ use glam::{DVec2, DVec3};
 use gpmds_app::GpmdsApp;
 use gpmds_app::view3d::{PlaneChoice, Tool, ViewKind};
 
+mod pointer;
+use pointer::left_drag;
+
 fn harness_with(app: GpmdsApp, size: egui::Vec2) -> Harness<'static, GpmdsApp> {
     let mut h =
         Harness::builder().with_size(size).build_ui_state(|ui, app: &mut GpmdsApp| app.show(ui, None), app);
@@ -58,19 +61,6 @@ fn click(h: &mut Harness<'_, GpmdsApp>, p: Pos2) {
     h.run_steps(2);
 }
 
-fn drag(h: &mut Harness<'_, GpmdsApp>, a: Pos2, b: Pos2, steps: usize) {
-    h.hover_at(a);
-    h.step();
-    h.drag_at(a);
-    h.step();
-    for k in 1..=steps {
-        h.hover_at(a.lerp(b, k as f32 / steps as f32));
-        h.step();
-    }
-    h.drop_at(b);
-    h.run_steps(2);
-}
-
 fn canvas(h: &Harness<'_, GpmdsApp>) -> Rect {
     h.state().canvas_rect().expect("a canvas")
 }
@@ -105,7 +95,7 @@ fn dragging_orbits_the_wheel_zooms_and_reset_frames_the_box_again() {
     let mut h = fig1();
     let c = canvas(&h).center();
     let before = h.state().space().camera.status();
-    drag(&mut h, c, c + vec2(120.0, 40.0), 12);
+    left_drag(&mut h, c, c + vec2(120.0, 40.0), 12);
     let after = h.state().space().camera.status();
     assert!((after.yaw_deg - before.yaw_deg).abs() > 20.0, "{before:?} -> {after:?}");
     assert!(after.pitch_deg > before.pitch_deg + 5.0, "{before:?} -> {after:?}");
@@ -157,7 +147,7 @@ fn a_stroke_in_draw_mode_lies_on_the_plane_facing_the_camera_and_undo_redo_follo
     assert_eq!(h.state().space().tool, Tool::Draw);
     let before = h.state().space().session().points().len();
     let c = canvas(&h).center();
-    drag(&mut h, c + vec2(-150.0, -80.0), c + vec2(120.0, -120.0), 30);
+    left_drag(&mut h, c + vec2(-150.0, -80.0), c + vec2(120.0, -120.0), 30);
     let space = h.state().space();
     assert_eq!(space.session().strokes().len(), 2);
     let points = &space.session().points()[before..];
@@ -198,7 +188,7 @@ fn an_axis_aligned_plane_at_a_depth_takes_the_stroke() {
     let z = lo[2] + 0.75 * (hi[2] - lo[2]);
     let before = h.state().space().session().points().len();
     let c = canvas(&h).center();
-    drag(&mut h, c + vec2(-100.0, -150.0), c + vec2(100.0, -130.0), 25);
+    left_drag(&mut h, c + vec2(-100.0, -150.0), c + vec2(100.0, -130.0), 25);
     let points = &h.state().space().session().points()[before..];
     assert!(points.len() > 10);
     assert!(points.iter().all(|p| (p.x[2] - z).abs() < 1e-9), "every sample at z = {z}");

@@ -136,17 +136,7 @@ impl LoadedDemos {
     /// Every `subsample`-th `(x, xdot)` of each demonstration (world units), one list per
     /// demonstration; `subsample = 0` counts as 1. O(samples / subsample).
     pub fn training_pairs(&self, subsample: usize) -> Vec<Vec<TrainingPair>> {
-        self.world
-            .iter()
-            .map(|d| {
-                d.pos
-                    .iter()
-                    .zip(&d.vel)
-                    .step_by(subsample.max(1))
-                    .map(|(x, v)| TrainingPair { x: x.to_vec(), xdot: v.to_vec() })
-                    .collect()
-            })
-            .collect()
+        self.world.iter().map(|d| d.training_pairs(subsample)).collect()
     }
 
     /// World bounding box `(min, max)` of every sample, for fitting the view. O(samples).

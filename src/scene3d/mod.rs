@@ -22,7 +22,7 @@ use crate::dynamics::Dynamics as _;
 use crate::error::{Error, Result};
 use crate::integrate::{Method, Outcome, RolloutParams, ValidRolloutParams, rollout};
 use crate::model::GpMds;
-use crate::surface::{TriMesh, Volume, VolumeBuild, level_set};
+use crate::surface::{TriMesh, VolumeBuild, level_set};
 
 /// Rotation (radians) above which a trajectory point counts as reshaped (3 degrees).
 pub const RESHAPED_ANGLE: f64 = 3.0 * std::f64::consts::PI / 180.0;
@@ -227,7 +227,8 @@ impl Scene {
         {
             let Build { fingerprint: built_for, trajectories, volume, iso, .. } = build;
             self.trajectories = trajectories;
-            self.mesh = volume.finish().map(|v| extract(&v, iso)).transpose()?.unwrap_or_default();
+            // Normals of the level set point away from the data, toward high variance.
+            self.mesh = volume.finish().map(|v| level_set(&v, iso)).transpose()?.unwrap_or_default();
             self.mesh_revision += 1;
             self.shown = Some(built_for);
         }
@@ -247,11 +248,6 @@ impl Scene {
             progress,
         }
     }
-}
-
-/// The level set of `volume` at `iso` (normals then point away from the data, toward high variance).
-fn extract(volume: &Volume, iso: f64) -> Result<TriMesh> {
-    level_set(volume, iso)
 }
 
 /// A new build for `model` over `bounds`: grid spacing about half the length scale, between 8 and

@@ -4,7 +4,7 @@
 use egui::{Modifiers, PointerButton, Pos2, Rect, Response, Ui};
 use glam::{DVec2, DVec3};
 
-use super::Space;
+use super::{Space, vec3};
 use crate::AppError;
 
 /// Radians of orbit per point dragged.
@@ -98,7 +98,7 @@ impl Space {
         }
         if self.input.drawing && !response.dragged_by(PointerButton::Primary) {
             self.input.drawing = false;
-            self.session_end_stroke();
+            self.session.end_stroke();
         }
         if self.tool == Tool::Launch
             && response.clicked()
@@ -115,20 +115,20 @@ impl Space {
             return Ok(());
         };
         if !self.input.drawing {
-            self.session_begin_stroke()?;
+            self.session.begin_stroke()?;
             self.input.drawing = true;
         }
-        if let Err(e) = self.session_push(time, x) {
+        if let Err(e) = self.session.push_sample(time, &x.to_array()) {
             self.input.drawing = false;
-            self.session_end_stroke();
-            return Err(e);
+            self.session.end_stroke();
+            return Err(e.into());
         }
         Ok(())
     }
 
     fn cancel_stroke(&mut self) -> Result<(), AppError> {
         if std::mem::take(&mut self.input.drawing) {
-            self.session_cancel_stroke()?;
+            self.take_back_stroke()?;
         }
         Ok(())
     }
@@ -143,12 +143,9 @@ impl Space {
             .iter()
             .enumerate()
             .skip(from)
-            .filter_map(|(i, r)| match r.x[..] {
-                [x, y, z] => {
-                    let s = self.camera.project(DVec3::new(x, y, z), center, height)?;
-                    Some((i, s.screen.distance(p)))
-                }
-                _ => None,
+            .filter_map(|(i, r)| {
+                let s = self.camera.project(vec3(&r.x)?, center, height)?;
+                Some((i, s.screen.distance(p)))
             })
             .filter(|(_, d)| *d <= f64::from(HOVER_RADIUS))
             .min_by(|a, b| a.1.total_cmp(&b.1))

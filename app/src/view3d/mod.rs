@@ -31,6 +31,20 @@ pub const SCENE_BUDGET_MS: f64 = 6.0;
 /// Most launched trajectories kept (the oldest go first).
 pub const MAX_LAUNCHED: usize = 24;
 
+/// `x` as a 3-D point, if it has three coordinates.
+pub fn vec3(x: &[f64]) -> Option<DVec3> {
+    match *x {
+        [a, b, c] => Some(DVec3::new(a, b, c)),
+        _ => None,
+    }
+}
+
+/// The coordinate at fraction `at` (clamped to 0..1) of `bounds` along `axis` (clamped to 0..=2).
+pub fn along_axis(bounds: ([f64; 3], [f64; 3]), axis: usize, at: f64) -> f64 {
+    let axis = axis.min(2);
+    bounds.0[axis] + at.clamp(0.0, 1.0) * (bounds.1[axis] - bounds.0[axis])
+}
+
 /// Which view the central area shows.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub enum ViewKind {
@@ -78,9 +92,10 @@ pub struct Space {
     bounds: ([f64; 3], [f64; 3]),
     /// The camera (orbit, zoom, pan).
     pub camera: OrbitCamera,
-    /// Starts of the example's trajectories, then the launched ones.
-    example_starts: Vec<[f64; 3]>,
-    launched: Vec<[f64; 3]>,
+    /// Starts of the trajectories: the example's (or the loaded strokes') first, then the launched.
+    starts: Vec<[f64; 3]>,
+    /// How many of `starts` are the example's.
+    fixed_starts: usize,
     scene: Scene,
     last_status: SceneStatus,
     /// What a primary drag does.
@@ -115,8 +130,8 @@ impl Space {
             camera: OrbitCamera::framing(bounds.0, bounds.1, 1.0),
             needs_framing: true,
             bench: None,
-            example_starts,
-            launched: Vec::new(),
+            fixed_starts: example_starts.len(),
+            starts: example_starts,
             scene: Scene::default(),
             last_status: SceneStatus::default(),
             tool: Tool::default(),
@@ -169,7 +184,7 @@ impl Space {
             .to_file()
             .operations
             .iter()
-            .filter_map(|op| op.pairs()?.first().and_then(|p| <[f64; 3]>::try_from(p.x.as_slice()).ok()))
+            .filter_map(|op| Some(vec3(&op.pairs()?.first()?.x)?.to_array()))
             .collect();
         *self = Self::with_session(session, starts);
         self.tool = tool;
@@ -186,12 +201,7 @@ impl Space {
         };
         let mut session = fig1::empty_session()?;
         for d in demos {
-            let pairs: Vec<_> = d
-                .pos
-                .iter()
-                .zip(&d.vel)
-                .map(|(x, v)| gpmds::demonstration::TrainingPair { x: x.to_vec(), xdot: v.to_vec() })
-                .collect();
+            let pairs = d.training_pairs(1);
             let v = median_speed(pairs.iter().map(|p| p.xdot.as_slice()));
             session.begin_demonstration(v)?;
             session.push_pairs(pairs)?;
@@ -204,12 +214,9 @@ impl Space {
     /// Grows the shown box to hold the session's points and the attractor, and frames it.
     fn frame_content(&mut self) {
         let (mut lo, mut hi) = (DVec3::splat(-0.3), DVec3::splat(0.3));
-        for p in self.session.points() {
-            if let [x, y, z] = p.x[..] {
-                let p = DVec3::new(x, y, z);
-                lo = lo.min(p);
-                hi = hi.max(p);
-            }
+        for p in self.session.points().iter().filter_map(|p| vec3(&p.x)) {
+            lo = lo.min(p);
+            hi = hi.max(p);
         }
         let pad = 0.15 * (hi - lo).max_element().max(0.5);
         self.bounds = ((lo - pad).to_array(), (hi + pad).to_array());
@@ -247,36 +254,23 @@ impl Space {
     /// Launches a trajectory from `start` (the oldest launched one goes beyond [`MAX_LAUNCHED`]).
     pub fn launch(&mut self, start: DVec3) {
         if start.is_finite() {
-            if self.launched.len() >= MAX_LAUNCHED {
-                self.launched.remove(0);
+            if self.starts.len() - self.fixed_starts >= MAX_LAUNCHED {
+                self.starts.remove(self.fixed_starts);
             }
-            self.launched.push(start.to_array());
+            self.starts.push(start.to_array());
             self.epoch += 1;
         }
     }
 
     /// Removes the launched trajectories.
     pub fn clear_launched(&mut self) {
-        self.launched.clear();
+        self.starts.truncate(self.fixed_starts);
         self.epoch += 1;
-    }
-
-    fn session_begin_stroke(&mut self) -> Result<(), AppError> {
-        Ok(self.session.begin_stroke()?)
-    }
-
-    fn session_push(&mut self, t: f64, x: DVec3) -> Result<(), AppError> {
-        self.session.push_sample(t, &x.to_array())?;
-        Ok(())
-    }
-
-    fn session_end_stroke(&mut self) {
-        self.session.end_stroke();
     }
 
     /// Takes back the stroke being drawn (a two-finger gesture began); a replay it needs runs at
     /// once (3-D sessions are small).
-    fn session_cancel_stroke(&mut self) -> Result<(), AppError> {
+    fn take_back_stroke(&mut self) -> Result<(), AppError> {
         if let UndoStart::Replay(mut replay) = self.session.cancel_stroke()? {
             while !replay.step(usize::MAX)? {}
             self.session.finish_replay(*replay)?;
@@ -297,20 +291,25 @@ impl Space {
 
     /// The plane strokes are drawn on and launches start from, this frame.
     pub fn drawing_plane(&self) -> Option<Plane> {
-        let attractor = match *self.session.model().base().attractor() {
-            [x, y, z] => DVec3::new(x, y, z),
-            _ => DVec3::ZERO,
-        };
-        self.plane.plane(&self.camera, attractor, self.bounds)
+        self.plane.plane(&self.camera, self.attractor(), self.bounds)
+    }
+
+    /// The attractor as a 3-D point (the origin if the session is not 3-D, which `Space` never holds).
+    fn attractor(&self) -> DVec3 {
+        vec3(self.session.model().base().attractor()).unwrap_or(DVec3::ZERO)
     }
 
     /// Advances the scene's rebuild (trajectories, surface) by [`SCENE_BUDGET_MS`]; true while it is
     /// not complete (the caller asks for another frame).
     pub fn step(&mut self) -> Result<bool, AppError> {
-        let starts: Vec<[f64; 3]> = self.example_starts.iter().chain(&self.launched).copied().collect();
         let fingerprint = self.fingerprint();
-        self.last_status =
-            self.scene.update(self.session.model(), fingerprint, &starts, self.bounds, SCENE_BUDGET_MS)?;
+        self.last_status = self.scene.update(
+            self.session.model(),
+            fingerprint,
+            &self.starts,
+            self.bounds,
+            SCENE_BUDGET_MS,
+        )?;
         Ok(!self.scene.is_current(fingerprint))
     }
 
@@ -342,7 +341,7 @@ impl Space {
         rects: &mut WidgetRects,
     ) {
         let rect = ui.max_rect();
-        let building = !self.scene.is_current(self.fingerprint());
+        let building = self.bench.is_some() && !self.scene.is_current(self.fingerprint());
         if let Some(bench) = self.bench.as_mut() {
             let tick = bench.tick(cpu_ms, building);
             self.camera.orbit(tick.turn, 0.0);

@@ -6,11 +6,10 @@
 
 use egui::{Align2, Color32, FontId, Mesh, Painter, Pos2, Rect, Stroke, pos2, vec2};
 use glam::{DVec2, DVec3};
-use gpmds::dynamics::Dynamics as _;
 use gpmds::scene3d::camera::OrbitCamera;
 use gpmds::surface::TriMesh;
 
-use super::{Slice, Space, Tool};
+use super::{Slice, Space, Tool, along_axis, vec3};
 use crate::palette;
 
 /// Tube radius of trajectories and size of samples (world units), drawn at least this many points.
@@ -268,21 +267,8 @@ impl Space {
         );
     }
 
-    /// The attractor as a 3-D point (the origin if the session is not 3-D, which `Space` never holds).
-    fn attractor(&self) -> DVec3 {
-        vec3(self.session().model().base().attractor()).unwrap_or(DVec3::ZERO)
-    }
-
     fn axis_length(&self) -> f64 {
         0.35 * (DVec3::from_array(self.bounds.1) - DVec3::from_array(self.bounds.0)).max_element()
-    }
-}
-
-/// `x` as a 3-D point, if it has three coordinates.
-pub fn vec3(x: &[f64]) -> Option<DVec3> {
-    match *x {
-        [a, b, c] => Some(DVec3::new(a, b, c)),
-        _ => None,
     }
 }
 
@@ -381,7 +367,7 @@ fn emit(mesh: &mut Mesh, shape: Shape) {
 fn slice_plane(slice: Slice, bounds: ([f64; 3], [f64; 3]), eye: DVec3) -> (DVec3, DVec3) {
     let axis = slice.axis.min(2);
     let mut point = DVec3::from_array(bounds.0);
-    point[axis] += slice.at.clamp(0.0, 1.0) * (bounds.1[axis] - bounds.0[axis]);
+    point[axis] = along_axis(bounds, axis, slice.at);
     let normal = DVec3::AXES[axis];
     (point, if (eye - point).dot(normal) < 0.0 { -normal } else { normal })
 }

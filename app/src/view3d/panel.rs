@@ -4,7 +4,7 @@ use egui::{RichText, Ui};
 use glam::DVec3;
 use gpmds::scene3d::camera::{OrbitCamera, Plane};
 
-use super::{Space, Tool};
+use super::{Space, Tool, along_axis};
 use crate::layout::record;
 use gpmds::interactive::status::WidgetRects;
 
@@ -41,7 +41,7 @@ impl PlaneChoice {
         }
         let axis = self.axis.min(2);
         let mut point = attractor;
-        point[axis] = bounds.0[axis] + self.at.clamp(0.0, 1.0) * (bounds.1[axis] - bounds.0[axis]);
+        point[axis] = along_axis(bounds, axis, self.at);
         Plane::new(point, DVec3::AXES[axis])
     }
 }
