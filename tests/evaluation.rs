@@ -257,3 +257,24 @@ fn the_held_out_protocol_runs_on_a_lasa_shape() {
     assert_eq!((s.reach_seds.rollouts, s.reach_gpmds.rollouts), (7, 7));
     assert!(s.held_out_seds > 0.0 && s.held_out_gpmds > 0.0 && s.others_seds > 0.0);
 }
+
+/// The held-out protocol's narrow kernel (issue 11, EVALUATION.md "Held-out: a length scale on the
+/// demonstrations' spacing"): on Multi_Models_1 with demonstration 1 held out, the correction at
+/// 10 mm turns the neighbours' flow (others 16.5 mm against SEDS's 0.64, 5 of 7 reaching fairly);
+/// at the default 3.75 mm they stay within the "kept" tolerance and all reach.
+#[test]
+fn a_held_out_correction_at_the_demonstrations_spacing_keeps_the_others() {
+    let Some(shape) = lasa_shape("Multi_Models_1") else { return };
+    let seds = SedsParams::default();
+    let run = |l: f64| {
+        let params = EvalParams { displaced: None, held_out_length_scale: l, ..EvalParams::default() };
+        held_out(&shape.demos, [0.0, 0.0], &params.check().unwrap(), &seds, Some(&[0])).unwrap()
+    };
+    let (narrow, wide) = (run(gpmds::evaluation::HELD_OUT_LENGTH_SCALE), run(0.2));
+    eprintln!("Multi_Models_1 held out #1: 3.75 mm {:?}\n10 mm {:?}", narrow.runs[0], wide.runs[0]);
+    assert!(narrow.held_out_improved() && wide.held_out_improved());
+    assert!(narrow.others_kept(), "others {} vs SEDS {}", narrow.others_gpmds, narrow.others_seds);
+    assert!(!wide.others_kept(), "others {} vs SEDS {}", wide.others_gpmds, wide.others_seds);
+    assert_eq!(narrow.reach_gpmds.fair, narrow.reach_seds.fair, "every reproduction SEDS gets, GP-MDS gets");
+    assert!(wide.reach_gpmds.fair < wide.reach_seds.fair);
+}

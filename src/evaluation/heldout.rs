@@ -4,8 +4,9 @@
 //! For a data set with demonstrations `1..K` and a held-out `k`:
 //! 1. SEDS ([`crate::seds::Seds::fit`], the given [`SedsParams`]) on every `subsample`-th normalised
 //!    sample of the `K - 1` others (as [`super::fit_base`] does with all of them);
-//! 2. GP-MDS over it trained on demonstration `k` only ([`super::train_gpmds`]), after the optional
-//!    [`Anchors`] from the others ([`super::EvalParams::held_out_anchors`], off by default);
+//! 2. GP-MDS over it trained on demonstration `k` only ([`super::train_gpmds`]) with the protocol's own
+//!    length scale ([`super::EvalParams::held_out_length_scale`]), after the optional [`Anchors`] from
+//!    the others ([`super::EvalParams::held_out_anchors`], off by default);
 //! 3. every demonstration reproduced by both systems ([`super::reproduce`], horizon
 //!    `horizon_factor T_j`): DTWD of demonstration `k` (the **held-out** score), mean DTWD over the
 //!    others (the **others** score), and the [`ReachStats`] of all `K` reproductions.
@@ -285,7 +286,9 @@ fn held_out_systems(
         demos.iter().enumerate().filter(|&(j, _)| j != k).map(|(_, d)| d.clone()).collect();
     let base = fit_base(&others, attractor, &params)?;
     let p = params.get();
-    let mut model = GpMds::new(base.inner().clone(), p.model)?;
+    let mut settings = p.model;
+    settings.gp.length_scale = p.held_out_length_scale;
+    let mut model = GpMds::new(base.inner().clone(), settings)?;
     let anchors = p.held_out_anchors.insert(&mut model, &others, attractor, &params)?;
     let collected = offer_demonstrations(&mut model, std::slice::from_ref(held), attractor, &params)?;
     let selected = model.len().saturating_sub(anchors);
@@ -360,6 +363,24 @@ mod tests {
         let s = HeldOutSummary::new(vec![run]).unwrap();
         assert!(s.held_out_improved());
         assert!(s.others_kept(), "others {} vs SEDS {}", s.others_gpmds, s.others_seds);
+    }
+
+    #[test]
+    fn the_held_out_model_has_the_protocol_s_own_length_scale() {
+        let demos = demos();
+        let (params, seds) = setting();
+        let with = |l| EvalParams { held_out_length_scale: l, ..params.get().clone() }.check().unwrap();
+        let (_, _, narrow, _) = held_out_systems(&demos, [0.0, 0.0], &with(0.05), &seds, 3).unwrap();
+        let (_, _, wide, _) = held_out_systems(&demos, [0.0, 0.0], &with(0.3), &seds, 3).unwrap();
+        assert_eq!(narrow.model.inner().settings().gp.length_scale, 0.05);
+        assert_eq!(wide.model.inner().settings().gp.length_scale, 0.3);
+        assert_eq!(params.get().model.gp.length_scale, 0.2, "the main protocol's is untouched");
+        assert!(
+            narrow.selected > wide.selected,
+            "a narrower kernel covers less per row: {} vs {} rows",
+            narrow.selected,
+            wide.selected
+        );
     }
 
     #[test]

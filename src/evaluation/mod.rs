@@ -86,14 +86,30 @@ pub struct EvalParams {
     /// What the held-out protocol puts into GP-MDS before the held-out demonstration
     /// ([`Anchors`]; [`Anchors::Off`] by default). The main protocol ignores it.
     pub held_out_anchors: Anchors,
+    /// GP length scale of the held-out protocol, normalised units (finite, > 0): it replaces
+    /// `model.gp.length_scale` there, so the funnel's offset (a multiple of `l`) follows it. The main
+    /// protocol ignores it. Default [`HELD_OUT_LENGTH_SCALE`].
+    pub held_out_length_scale: f64,
+    /// Path length at the start of each demonstration that is not offered to GP-MDS, data units
+    /// (finite, >= 0; 0 = off, the default): samples before the demonstration has moved this far from
+    /// its first sample (summing the offered samples' steps) are skipped and not counted as collected.
+    pub start_trim: f64,
 }
+
+/// Default [`EvalParams::held_out_length_scale`]: 0.075 (3.75 mm at `scale = 50`), the order of
+/// LASA's spacing between demonstrations (2-5 mm). A correction learnt from one demonstration over a
+/// base that already reproduces its neighbours must stay within that spacing; with the main
+/// protocol's 10 mm it turns the neighbours' flow too (EVALUATION.md, "Held-out: a length scale on the
+/// demonstrations' spacing").
+pub const HELD_OUT_LENGTH_SCALE: f64 = 0.075;
 
 impl Default for EvalParams {
     /// The setting used for the LASA evaluation (see EVALUATION.md): linear base with rate 1.5,
     /// [`ModelSettings::default`] except the length scale l = 0.2 (10 mm at `scale = 50`) and the
     /// funnel on ([`FunnelParams::default`]), every 5th sample, reach radius 1, horizon and fair
     /// factor 3x the demonstration's duration, the displaced-start protocol with
-    /// [`DisplacedParams::default`].
+    /// [`DisplacedParams::default`]; the held-out protocol at l = [`HELD_OUT_LENGTH_SCALE`], no start
+    /// trim.
     fn default() -> Self {
         let defaults = ModelSettings::default();
         let gp = GpParams { length_scale: 0.2, ..defaults.gp };
@@ -107,6 +123,8 @@ impl Default for EvalParams {
             fair_factor: 3.0,
             displaced: Some(DisplacedParams::default()),
             held_out_anchors: Anchors::Off,
+            held_out_length_scale: HELD_OUT_LENGTH_SCALE,
+            start_trim: 0.0,
         }
     }
 }
@@ -151,6 +169,14 @@ impl EvalParams {
             return Err(Error::OutOfRange { what: "subsample", value: 0.0, allowed: ">= 1" });
         }
         self.held_out_anchors.check()?;
+        positive("held-out length scale", self.held_out_length_scale)?;
+        if !(self.start_trim >= 0.0 && self.start_trim.is_finite()) {
+            return Err(Error::OutOfRange {
+                what: "start trim",
+                value: self.start_trim,
+                allowed: "finite and >= 0",
+            });
+        }
         Ok(CheckedEvalParams(self.clone()))
     }
 }
@@ -250,15 +276,33 @@ pub(crate) fn offer_demonstrations(
     params: &CheckedEvalParams,
 ) -> Result<usize> {
     let mut collected = 0;
+    let p = params.get();
+    let trim = p.start_trim / p.scale;
     for stroke in normalised_samples(demos, attractor, params) {
         model.begin_stroke();
         model.set_stroke_speed(median_speed(&stroke));
-        for (u, v) in stroke {
-            model.offer(&u, &v)?;
+        for (u, v) in stroke.iter().skip(start_trimmed(&stroke, trim)) {
+            model.offer(u, v)?;
             collected += 1;
         }
     }
     Ok(collected)
+}
+
+/// How many of a stroke's first samples lie less than `trim` (path length over the samples' steps,
+/// same units) from its first sample ([`EvalParams::start_trim`]); 0 when `trim` is 0. O(n).
+fn start_trimmed(stroke: &[([f64; 2], [f64; 2])], trim: f64) -> usize {
+    if trim <= 0.0 {
+        return 0;
+    }
+    let mut walked = 0.0;
+    let steps = stroke.windows(2).map(|w| (w[1].0[0] - w[0].0[0]).hypot(w[1].0[1] - w[0].0[1]));
+    1 + steps
+        .take_while(|&s| {
+            walked += s;
+            walked < trim
+        })
+        .count()
 }
 
 /// Median of `|xdot|` over a stroke's samples (0 for none). O(n log n).
@@ -455,6 +499,40 @@ mod tests {
     }
 
     #[test]
+    fn the_start_trim_skips_the_first_stretch_of_path() {
+        let stroke: Vec<_> = (0..6).map(|i| ([i as f64 * 0.5, 0.0], [1.0, 0.0])).collect();
+        assert_eq!(start_trimmed(&stroke, 0.0), 0);
+        assert_eq!(start_trimmed(&stroke, 0.4), 1, "the first sample is at path length 0");
+        assert_eq!(start_trimmed(&stroke, 1.0), 2, "a sample at exactly the trim is kept");
+        assert_eq!(start_trimmed(&stroke, 1.2), 3);
+        assert_eq!(start_trimmed(&stroke, 99.0), 6, "a short stroke is trimmed away");
+    }
+
+    #[test]
+    fn trimmed_samples_are_neither_offered_nor_collected() {
+        let t: Vec<f64> = (0..100).map(|i| i as f64 * 0.02).collect();
+        let pos = t.iter().map(|&t| [2.0 - t, 0.3 * (3.0 * t).sin()]).collect();
+        let demo = Demonstration2::from_positions(t.clone(), pos).unwrap();
+        let with = |trim| {
+            let params =
+                EvalParams { scale: 1.0, start_trim: trim, ..EvalParams::default() }.check().unwrap();
+            let base = fit_base(std::slice::from_ref(&demo), [0.0, 0.0], &params).unwrap();
+            let mut model = GpMds::new(base.inner().clone(), params.get().model).unwrap();
+            let n =
+                offer_demonstrations(&mut model, std::slice::from_ref(&demo), [0.0, 0.0], &params).unwrap();
+            (n, model)
+        };
+        let (all, _) = with(0.0);
+        let (trimmed, model) = with(0.5);
+        assert_eq!(all, 20, "every 5th of 100 samples");
+        assert!(trimmed < all && trimmed > 0, "{trimmed} of {all}");
+        for i in 0..model.len() {
+            let x = model.training_point(i).0;
+            assert!(x[0] < 2.0 - 0.45, "row {i} at {x:?} lies in the trimmed first 0.5 of path");
+        }
+    }
+
+    #[test]
     fn invalid_settings_are_rejected() {
         let bad = [
             EvalParams { scale: 0.0, ..EvalParams::default() },
@@ -467,6 +545,10 @@ mod tests {
                 ..EvalParams::default()
             },
             EvalParams { base: BaseChoice::Linear { rate: 0.0 }, ..EvalParams::default() },
+            EvalParams { held_out_length_scale: 0.0, ..EvalParams::default() },
+            EvalParams { held_out_length_scale: f64::INFINITY, ..EvalParams::default() },
+            EvalParams { start_trim: -1.0, ..EvalParams::default() },
+            EvalParams { start_trim: f64::NAN, ..EvalParams::default() },
         ];
         for p in bad {
             assert!(p.check().is_err(), "{p:?}");

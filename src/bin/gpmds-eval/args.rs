@@ -23,7 +23,10 @@ usage: gpmds-eval --lasa DIR [--shape NAME]... [--base linear|seds] [--out DIR] 
   --ring-radius MM  radius of that circle, mm (default 10)
   --displaced-rk4   integrate displaced starts with RK4 at the demo step (default: adaptive Dormand-Prince)
   --grid N          displaced starts on an N x N grid over the enlarged bounding box (default 12; 0: none)
-  --length-scale L  GP length scale in normalised units (data / 50; default 0.2)
+  --length-scale L  GP length scale in normalised units (data / 50; default 0.2), main protocol
+  --heldout-length-scale L  the same for the held-out protocol (default 0.075 = 3.75 mm, the
+                    demonstrations' spacing; 0.2 gives the held-out runs before session 25)
+  --start-trim MM   do not offer the first MM of each demonstration's path (default 0: off)
   --rest-ratio R    samples slower than R |f(x)| are at rest and skipped (default 0.2; 0: off)
   --stroke-rest-ratio R  and those slower than R x the demonstration's median speed (default 0.4; 0: off)
   --branch RULE     angle branch rule: local (default), prediction (before issue 11), principal
@@ -98,6 +101,10 @@ pub struct Args {
     pub horizon: f64,
     /// GP length scale override (normalised units).
     pub length_scale: Option<f64>,
+    /// Held-out protocol's length scale override (normalised units).
+    pub held_out_length_scale: Option<f64>,
+    /// Path length at each demonstration's start not offered, mm (0: off).
+    pub start_trim: f64,
     /// Rest-ratio override ([`gpmds::model::ModelSettings::rest_ratio`]).
     pub rest_ratio: Option<f64>,
     /// Stroke rest-ratio override ([`gpmds::model::ModelSettings::stroke_rest_ratio`]).
@@ -148,6 +155,8 @@ pub fn parse(args: impl IntoIterator<Item = std::ffi::OsString>) -> Result<Comma
     let mut plots = true;
     let mut horizon = 3.0;
     let mut length_scale = None;
+    let mut held_out_length_scale = None;
+    let mut start_trim = 0.0;
     let mut rest_ratio = None;
     let mut stroke_rest_ratio = None;
     let mut branch = None;
@@ -193,6 +202,17 @@ pub fn parse(args: impl IntoIterator<Item = std::ffi::OsString>) -> Result<Comma
             Long("length-scale") => {
                 let v = text(parser.value().map_err(|e| e.to_string())?, "--length-scale")?;
                 length_scale = Some(positive(v, "--length-scale")?);
+            }
+            Long("heldout-length-scale") => {
+                let v = text(parser.value().map_err(|e| e.to_string())?, "--heldout-length-scale")?;
+                held_out_length_scale = Some(positive(v, "--heldout-length-scale")?);
+            }
+            Long("start-trim") => {
+                let v = text(parser.value().map_err(|e| e.to_string())?, "--start-trim")?;
+                start_trim = match v.parse::<f64>() {
+                    Ok(mm) if mm >= 0.0 && mm.is_finite() => mm,
+                    _ => return Err(format!("--start-trim expects a length >= 0 in mm, got `{v}`")),
+                };
             }
             Long("rest-ratio") => {
                 let v = text(parser.value().map_err(|e| e.to_string())?, "--rest-ratio")?;
@@ -302,6 +322,8 @@ pub fn parse(args: impl IntoIterator<Item = std::ffi::OsString>) -> Result<Comma
         plots,
         horizon,
         length_scale,
+        held_out_length_scale,
+        start_trim,
         rest_ratio,
         stroke_rest_ratio,
         branch,
@@ -411,6 +433,12 @@ mod tests {
             assert_eq!(a.held_out_anchors, anchors);
         }
         assert_eq!(a.envelope, None);
+        assert_eq!((a.held_out_length_scale, a.start_trim), (None, 0.0));
+        let Ok(Command::Run(a)) = run(&["--lasa", "x", "--heldout-length-scale", "0.2", "--start-trim", "5"])
+        else {
+            panic!("should parse")
+        };
+        assert_eq!((a.held_out_length_scale, a.start_trim), (Some(0.2), 5.0));
         let Ok(Command::Run(a)) = run(&["--lasa", "x", "--envelope", "speed"]) else {
             panic!("should parse")
         };
@@ -450,6 +478,9 @@ mod tests {
         assert!(run(&["--lasa", "x", "--heldout-anchors", "ends:0.7"]).unwrap_err().contains("fraction"));
         assert!(run(&["--lasa", "x", "--heldout-anchors", "all"]).unwrap_err().contains("every:N"));
         assert!(run(&["--lasa", "x", "--grid", "1"]).is_err());
+        assert!(run(&["--lasa", "x", "--heldout-length-scale", "0"]).unwrap_err().contains("positive"));
+        assert!(run(&["--lasa", "x", "--start-trim", "-1"]).unwrap_err().contains(">= 0"));
+        assert!(run(&["--lasa", "x", "--start-trim", "NaN"]).unwrap_err().contains(">= 0"));
         assert!(run(&["--lasa", "x", "--ring", "-2"]).is_err());
         assert_eq!(run(&["-h"]), Ok(Command::Help));
     }

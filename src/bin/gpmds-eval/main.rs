@@ -82,6 +82,8 @@ fn settings(a: &args::Args) -> Result<CheckedEvalParams, String> {
     EvalParams {
         base,
         model,
+        held_out_length_scale: a.held_out_length_scale.unwrap_or(defaults.held_out_length_scale),
+        start_trim: a.start_trim,
         horizon_factor: a.horizon,
         displaced,
         held_out_anchors: a.held_out_anchors,
@@ -340,10 +342,18 @@ fn write_summary(a: &args::Args, params: &CheckedEvalParams, res: &Results) -> R
              means over the held-out choices; reached = reproductions of all 7 demonstrations reaching \
              fairly, summed over the choices. Test columns: per shape (mean row: shapes passing).\n\n",
         );
+        let p = params.get();
         let _ = writeln!(
             md,
-            "Before the held-out demonstration GP-MDS holds: {:?} (`--heldout-anchors`).\n",
-            params.get().held_out_anchors
+            "GP-MDS length scale of this protocol: **l = {} = {:.2} mm** (`--heldout-length-scale`; the \
+             main protocol's is {} = {:.1} mm). Before the held-out demonstration GP-MDS holds: {:?} \
+             (`--heldout-anchors`). Start trim: {} mm (`--start-trim`).\n",
+            p.held_out_length_scale,
+            p.held_out_length_scale * p.scale,
+            p.model.gp.length_scale,
+            p.model.gp.length_scale * p.scale,
+            p.held_out_anchors,
+            p.start_trim
         );
         md.push_str(&held_out_table(&res.held_out));
     }
@@ -416,8 +426,8 @@ fn settings_text(a: &args::Args, params: &CheckedEvalParams, res: &Results) -> S
     }
     let _ = writeln!(
         md,
-        "Settings: scale {} mm per unit, every {}th sample, model {:?}, base {:?}.",
-        p.scale, p.subsample, p.model, p.base
+        "Settings: scale {} mm per unit, every {}th sample, start trim {} mm, model {:?}, base {:?}.",
+        p.scale, p.subsample, p.start_trim, p.model, p.base
     );
     md
 }
