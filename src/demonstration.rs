@@ -27,7 +27,7 @@
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, ensure_positive};
 
 /// Savitzky–Golay polynomial order used for the derivative.
 pub const SG_ORDER: usize = 2;
@@ -72,21 +72,13 @@ impl Default for DemoParams {
     }
 }
 
-fn positive(what: &'static str, value: f64) -> Result<()> {
-    if value.is_finite() && value > 0.0 {
-        Ok(())
-    } else {
-        Err(Error::OutOfRange { what, value, allowed: "finite and > 0" })
-    }
-}
-
 impl DemoParams {
     /// Validates every field ([`Error::OutOfRange`] naming it) and precomputes the Savitzky–Golay
     /// coefficients for every truncated window. Cost O(window^3).
     pub fn check(&self) -> Result<CheckedDemoParams> {
-        positive("dt", self.dt)?;
-        positive("ds", self.ds)?;
-        positive("min_speed", self.min_speed)?;
+        ensure_positive("dt", self.dt)?;
+        ensure_positive("ds", self.ds)?;
+        ensure_positive("min_speed", self.min_speed)?;
         if self.window < 3 || self.window > MAX_WINDOW || self.window.is_multiple_of(2) {
             return Err(Error::OutOfRange {
                 what: "window",

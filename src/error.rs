@@ -129,6 +129,24 @@ pub(crate) fn ensure_finite(what: &'static str, values: &[f64]) -> Result<()> {
     }
 }
 
+/// Checks that `value` is finite and > 0 ([`Error::OutOfRange`] naming `what` otherwise).
+pub(crate) fn ensure_positive(what: &'static str, value: f64) -> Result<()> {
+    if value > 0.0 && value.is_finite() {
+        Ok(())
+    } else {
+        Err(Error::OutOfRange { what, value, allowed: "finite and > 0" })
+    }
+}
+
+/// Checks that `value` is finite and >= 0 ([`Error::OutOfRange`] naming `what` otherwise).
+pub(crate) fn ensure_non_negative(what: &'static str, value: f64) -> Result<()> {
+    if value >= 0.0 && value.is_finite() {
+        Ok(())
+    } else {
+        Err(Error::OutOfRange { what, value, allowed: "finite and >= 0" })
+    }
+}
+
 /// Checks a slice length.
 pub(crate) fn ensure_len(what: &'static str, values: &[f64], expected: usize) -> Result<()> {
     if values.len() == expected {

@@ -6,7 +6,7 @@
 //! step). Both record every accepted step, so a rollout is also a polyline for drawing.
 
 use crate::dynamics::Dynamics;
-use crate::error::{Error, Result, ensure_finite, ensure_len};
+use crate::error::{Error, Result, ensure_finite, ensure_len, ensure_positive};
 use crate::kernel::sq_dist;
 
 /// Which integrator a rollout uses.
@@ -75,18 +75,11 @@ impl ValidRolloutParams {
 impl RolloutParams {
     /// Validates the ranges documented on each field. Errors: [`Error::OutOfRange`]. O(1).
     pub fn check(&self) -> Result<ValidRolloutParams> {
-        let positive = |what: &'static str, value: f64| {
-            if value > 0.0 && value.is_finite() {
-                Ok(())
-            } else {
-                Err(Error::OutOfRange { what, value, allowed: "finite and > 0" })
-            }
-        };
-        positive("rollout step", self.step)?;
-        positive("rollout horizon", self.horizon)?;
+        ensure_positive("rollout step", self.step)?;
+        ensure_positive("rollout horizon", self.horizon)?;
         if let Method::Dopri5 { rtol, atol } = self.method {
-            positive("Dopri5 rtol", rtol)?;
-            positive("Dopri5 atol", atol)?;
+            ensure_positive("Dopri5 rtol", rtol)?;
+            ensure_positive("Dopri5 atol", atol)?;
         }
         if self.max_steps == 0 {
             return Err(Error::OutOfRange { what: "rollout max_steps", value: 0.0, allowed: ">= 1" });

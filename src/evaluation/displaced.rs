@@ -18,7 +18,7 @@
 
 use crate::convergence::{CellVerdict, VerdictCounts, judge};
 use crate::dynamics::Dynamics;
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, ensure_positive};
 use crate::geometry::Rect;
 use crate::grid::Grid;
 use crate::integrate::{Method, Rollout, RolloutParams, rollout_into};
@@ -86,19 +86,12 @@ impl Default for DisplacedParams {
 impl DisplacedParams {
     /// Checks the ranges documented on the fields. Errors: [`Error::OutOfRange`]. O(1).
     pub fn check(&self) -> Result<()> {
-        let positive = |what: &'static str, value: f64| {
-            if value > 0.0 && value.is_finite() {
-                Ok(())
-            } else {
-                Err(Error::OutOfRange { what, value, allowed: "finite and > 0" })
-            }
-        };
-        positive("ring radius", self.ring_radius)?;
-        positive("displaced horizon factor", self.horizon_factor)?;
-        positive("cycle radius", self.cycle_radius)?;
+        ensure_positive("ring radius", self.ring_radius)?;
+        ensure_positive("displaced horizon factor", self.horizon_factor)?;
+        ensure_positive("cycle radius", self.cycle_radius)?;
         if let Integrator::Adaptive { rtol, max_step_factor } = self.integrator {
-            positive("displaced rtol", rtol)?;
-            positive("displaced max step factor", max_step_factor)?;
+            ensure_positive("displaced rtol", rtol)?;
+            ensure_positive("displaced max step factor", max_step_factor)?;
         }
         if self.grid_nodes == 1 {
             return Err(Error::OutOfRange { what: "grid nodes", value: 1.0, allowed: "0 or >= 2" });

@@ -42,7 +42,7 @@ pub use table::{
 };
 
 use crate::dynamics::{BaseDynamics, Dynamics, LinearDynamics};
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, ensure_positive};
 use crate::gp::GpParams;
 use crate::integrate::{Method, Outcome, RolloutParams, rollout};
 use crate::metrics::{dtw_distance, edot, swept_error_area, vrmse};
@@ -144,24 +144,17 @@ impl EvalParams {
     /// Checks every range documented on the fields (and the model and SEDS settings). Errors:
     /// [`Error::OutOfRange`]. O(1).
     pub fn check(&self) -> Result<CheckedEvalParams> {
-        let positive = |what: &'static str, value: f64| {
-            if value > 0.0 && value.is_finite() {
-                Ok(())
-            } else {
-                Err(Error::OutOfRange { what, value, allowed: "finite and > 0" })
-            }
-        };
         match &self.base {
-            BaseChoice::Linear { rate } => positive("linear base rate", *rate)?,
+            BaseChoice::Linear { rate } => ensure_positive("linear base rate", *rate)?,
             BaseChoice::Seds(p) => {
                 p.check()?;
             }
         }
         self.model.check()?;
-        positive("evaluation scale", self.scale)?;
-        positive("reach radius", self.reach_radius)?;
-        positive("horizon factor", self.horizon_factor)?;
-        positive("fair reach factor", self.fair_factor)?;
+        ensure_positive("evaluation scale", self.scale)?;
+        ensure_positive("reach radius", self.reach_radius)?;
+        ensure_positive("horizon factor", self.horizon_factor)?;
+        ensure_positive("fair reach factor", self.fair_factor)?;
         if let Some(d) = &self.displaced {
             d.check()?;
         }
@@ -169,14 +162,8 @@ impl EvalParams {
             return Err(Error::OutOfRange { what: "subsample", value: 0.0, allowed: ">= 1" });
         }
         self.held_out_anchors.check()?;
-        positive("held-out length scale", self.held_out_length_scale)?;
-        if !(self.start_trim >= 0.0 && self.start_trim.is_finite()) {
-            return Err(Error::OutOfRange {
-                what: "start trim",
-                value: self.start_trim,
-                allowed: "finite and >= 0",
-            });
-        }
+        ensure_positive("held-out length scale", self.held_out_length_scale)?;
+        crate::error::ensure_non_negative("start trim", self.start_trim)?;
         Ok(CheckedEvalParams(self.clone()))
     }
 }
@@ -296,7 +283,7 @@ fn start_trimmed(stroke: &[([f64; 2], [f64; 2])], trim: f64) -> usize {
         return 0;
     }
     let mut walked = 0.0;
-    let steps = stroke.windows(2).map(|w| (w[1].0[0] - w[0].0[0]).hypot(w[1].0[1] - w[0].0[1]));
+    let steps = stroke.windows(2).map(|w| crate::integrate::distance(&w[0].0, &w[1].0));
     1 + steps
         .take_while(|&s| {
             walked += s;

@@ -10,7 +10,7 @@ use std::collections::VecDeque;
 use glam::DVec2;
 
 use crate::dynamics::Dynamics;
-use crate::error::{Error, Result, ensure_finite};
+use crate::error::{Error, Result, ensure_finite, ensure_non_negative, ensure_positive};
 use crate::geometry::{Rect, ensure_planar};
 use crate::grid::Grid;
 
@@ -83,7 +83,7 @@ pub struct ValidStreamlineParams(StreamlineParams);
 impl StreamlineParams {
     /// Checks the ranges documented on each field. Errors: [`Error::OutOfRange`]. O(1).
     pub fn check(&self) -> Result<ValidStreamlineParams> {
-        positive("streamline step", self.step)?;
+        ensure_positive("streamline step", self.step)?;
         if !(self.max_length >= self.step && self.max_length.is_finite()) {
             return Err(Error::OutOfRange {
                 what: "streamline max_length",
@@ -91,8 +91,8 @@ impl StreamlineParams {
                 allowed: "finite and >= step",
             });
         }
-        non_negative("streamline attractor_radius", self.attractor_radius)?;
-        non_negative("streamline min_speed", self.min_speed)?;
+        ensure_non_negative("streamline attractor_radius", self.attractor_radius)?;
+        ensure_non_negative("streamline min_speed", self.min_speed)?;
         Ok(ValidStreamlineParams(*self))
     }
 }
@@ -176,7 +176,7 @@ impl SpacingParams {
     pub fn check(&self) -> Result<ValidSpacingParams> {
         unit_interval("spacing test_ratio", self.test_ratio)?;
         unit_interval("spacing step_ratio", self.step_ratio)?;
-        non_negative("spacing min_length_ratio", self.min_length_ratio)?;
+        ensure_non_negative("spacing min_length_ratio", self.min_length_ratio)?;
         if !(self.max_length_ratio >= self.step_ratio && self.max_length_ratio.is_finite()) {
             return Err(Error::OutOfRange {
                 what: "spacing max_length_ratio",
@@ -184,8 +184,8 @@ impl SpacingParams {
                 allowed: "finite and >= step_ratio",
             });
         }
-        non_negative("spacing attractor_ratio", self.attractor_ratio)?;
-        non_negative("spacing min_speed", self.min_speed)?;
+        ensure_non_negative("spacing attractor_ratio", self.attractor_ratio)?;
+        ensure_non_negative("spacing min_speed", self.min_speed)?;
         for s in &self.seeds {
             ensure_finite("spacing seed", s)?;
         }
@@ -410,7 +410,7 @@ impl<'a, D: Dynamics + ?Sized> Spacing<'a, D> {
     /// Empty state for `rect` at separation `d_sep`. Errors as [`evenly_spaced_streamlines`].
     fn new(field: &'a D, rect: &Rect, d_sep: f64, params: &ValidSpacingParams) -> Result<Self> {
         check_planar(field)?;
-        positive("d_sep", d_sep)?;
+        ensure_positive("d_sep", d_sep)?;
         let p = &params.0;
         let ncx = (rect.width() / d_sep).ceil().max(1.0);
         let ncy = (rect.height() / d_sep).ceil().max(1.0);
@@ -761,22 +761,6 @@ fn check_planar<D: Dynamics + ?Sized>(field: &D) -> Result<()> {
 /// treats as "not finite" and stops).
 fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
     DVec2::from(a).distance(b.into())
-}
-
-fn positive(what: &'static str, value: f64) -> Result<()> {
-    if value > 0.0 && value.is_finite() {
-        Ok(())
-    } else {
-        Err(Error::OutOfRange { what, value, allowed: "finite and > 0" })
-    }
-}
-
-fn non_negative(what: &'static str, value: f64) -> Result<()> {
-    if value >= 0.0 && value.is_finite() {
-        Ok(())
-    } else {
-        Err(Error::OutOfRange { what, value, allowed: "finite and >= 0" })
-    }
 }
 
 fn unit_interval(what: &'static str, value: f64) -> Result<()> {

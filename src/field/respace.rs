@@ -8,8 +8,9 @@
 
 use glam::DVec2;
 
-use super::{Entry, Rect, Spacing, Streamline, dist, positive};
+use super::{Entry, Rect, Spacing, Streamline, dist};
 use crate::dynamics::Dynamics;
+use crate::error::ensure_positive;
 use crate::error::{Error, Result};
 
 /// Flags on the cells of the separation grid of [`super::evenly_spaced_streamlines`] (cells of size
@@ -29,7 +30,7 @@ impl ChangedCells {
     /// No cell flagged. Errors: [`Error::OutOfRange`] for `d_sep` not finite and > 0, or more than
     /// [`super::MAX_CELLS`] cells. O(cells).
     pub fn new(rect: &Rect, d_sep: f64) -> Result<Self> {
-        positive("d_sep", d_sep)?;
+        ensure_positive("d_sep", d_sep)?;
         let ncx = (rect.width() / d_sep).ceil().max(1.0);
         let ncy = (rect.height() / d_sep).ceil().max(1.0);
         if ncx * ncy > super::MAX_CELLS as f64 {

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use super::gmm::log_sum_exp;
 use super::layout::{Factors, Layout};
 use crate::dynamics::Dynamics;
-use crate::error::{Error, Result, ensure_finite, ensure_len};
+use crate::error::{Error, Result, ensure_finite, ensure_len, ensure_positive};
 
 /// A SEDS model (Khansari-Zadeh & Billard 2011):
 /// `f(x) = sum_k h_k(x) A_k (x - x*)`, i.e. `A_k x + b_k` with `b_k = -A_k x*`, where
@@ -88,14 +88,6 @@ impl From<Seds> for SedsRaw {
     }
 }
 
-fn positive(what: &'static str, value: f64) -> Result<()> {
-    if value > 0.0 && value.is_finite() {
-        Ok(())
-    } else {
-        Err(Error::OutOfRange { what, value, allowed: "finite and > 0" })
-    }
-}
-
 impl Seds {
     /// Builds a model from its raw parameterisation (see `src/seds/layout.rs` for the order of `theta`,
     /// length `K (1 + D + D(D+1) + D(D-1)/2)`). Checks: `dim, components >= 1`, lengths, everything
@@ -122,9 +114,9 @@ impl Seds {
         ensure_len("SEDS parameters", &theta, layout.len())?;
         ensure_finite("SEDS attractor", &attractor)?;
         ensure_finite("SEDS parameters", &theta)?;
-        positive("SEDS position scale", scale_x)?;
-        positive("SEDS velocity scale", scale_v)?;
-        positive("SEDS stability margin", stability_margin)?;
+        ensure_positive("SEDS position scale", scale_x)?;
+        ensure_positive("SEDS velocity scale", scale_v)?;
+        ensure_positive("SEDS stability margin", stability_margin)?;
         let cache = build_cache(layout, &theta, stability_margin)?;
         Ok(Self { layout, attractor, scale_x, scale_v, margin: stability_margin, theta, cache })
     }
