@@ -7,7 +7,7 @@
 
 use std::collections::VecDeque;
 
-use glam::DVec2;
+use glam::{DVec2, DVec3};
 use serde::{Deserialize, Serialize};
 
 use crate::dynamics::{BaseDynamics, Dynamics};
@@ -522,6 +522,45 @@ impl GpMds {
     /// prunes: at most one removal per call). Errors (wrong length,
     /// non-finite values, numerical failure) leave the model unchanged.
     pub fn offer(&mut self, x: &[f64], xdot: &[f64]) -> Result<Decision> {
+        self.offer_sample(x, xdot, true)
+    }
+
+    /// Offers `(x, xdot)` again as a **repair**, after the demonstrations it belongs to were offered: only
+    /// when the base alone points within `J2_max` of `xdot` and the reshaped flow `M(x) f(x)` no longer does
+    /// (the angle between the vectors), i.e. where rows learnt later from other samples turned the flow
+    /// away from a sample the base already reproduced. Such a sample is judged as by
+    /// [`GpMds::offer`] (rest rule, branch, J1/J2) but the funnel takes no part: it brings no funnel
+    /// rows and displaces none, since a repair restores a direction and does not make the demonstration
+    /// attract its neighbourhood. `None` (and nothing
+    /// changes) when it is not such a sample, or when `J2` is switched off. The seed judges every sample
+    /// once, against the model of its moment; on LASA over SEDS one repair pass over the seven
+    /// demonstrations takes e_dot below the base from 26 to 30 of 30 shapes (speed-learning) and from 23
+    /// to 30 (direction-only), for about 4% more rows (EVALUATION.md, "A repair pass"). Errors as
+    /// [`GpMds::offer`]. Cost O(neighbours), plus O(M^2) when accepted.
+    pub fn offer_repair(&mut self, x: &[f64], xdot: &[f64]) -> Result<Option<Decision>> {
+        let d = self.base.dim();
+        ensure_len("state", x, d)?;
+        ensure_len("velocity", xdot, d)?;
+        ensure_finite("state", x)?;
+        ensure_finite("velocity", xdot)?;
+        let Some(j2_max) = self.settings.selection.j2_max else { return Ok(None) };
+        let (mut f, mut reshaped) = ([0.0; 3], [0.0; 3]);
+        self.base.velocity_into(x, &mut f[..d]);
+        self.velocity_into(x, &mut reshaped[..d]);
+        let (Some(base_error), Some(error)) =
+            (angle_between(&f[..d], xdot), angle_between(&reshaped[..d], xdot))
+        else {
+            return Ok(None);
+        };
+        if base_error > j2_max || error <= j2_max {
+            return Ok(None);
+        }
+        self.offer_sample(x, xdot, false).map(Some)
+    }
+
+    /// [`GpMds::offer`], with the funnel's part (its rows, and the earlier strokes' funnel rows an
+    /// accepted sample displaces) when `funnel` is set.
+    fn offer_sample(&mut self, x: &[f64], xdot: &[f64], funnel: bool) -> Result<Decision> {
         let d = self.base.dim();
         ensure_len("state", x, d)?;
         ensure_len("velocity", xdot, d)?;
@@ -561,7 +600,8 @@ impl GpMds {
         if reason.accepts() {
             let replaced = match self.conflicting_point(x, &target[..n])? {
                 Some(i) => Some(i),
-                None => self.displaced_funnel_row(x, &target[..n])?,
+                None if funnel => self.displaced_funnel_row(x, &target[..n])?,
+                None => None,
             };
             decision.pruned = match replaced {
                 Some(i) => {
@@ -573,7 +613,7 @@ impl GpMds {
             self.push_trained(x, &target[..n], false)?;
             decision.accepted = true;
         }
-        if decision.accepted {
+        if decision.accepted && funnel {
             decision.funnel = self.offer_funnel(x, xdot, &target[..n])?;
         }
         Ok(decision)
@@ -922,8 +962,25 @@ impl Dynamics for GpMds {
     }
 }
 
+/// The angle between two vectors of the same length, in `[0, pi]`; `None` when either is zero or not
+/// finite. `atan2(|a x b|, a . b)`, accurate near 0 and pi.
+fn angle_between(a: &[f64], b: &[f64]) -> Option<f64> {
+    let dot: f64 = a.iter().zip(b).map(|(p, q)| p * q).sum();
+    let cross = match (a, b) {
+        ([a0, a1], [b0, b1]) => (a0 * b1 - a1 * b0).abs(),
+        ([a0, a1, a2], [b0, b1, b2]) => DVec3::new(*a0, *a1, *a2).cross(DVec3::new(*b0, *b1, *b2)).length(),
+        _ => return None,
+    };
+    let zero = |v: &[f64]| v.iter().all(|c| *c == 0.0);
+    let angle = cross.atan2(dot);
+    (angle.is_finite() && !zero(a) && !zero(b)).then_some(angle)
+}
+
 #[cfg(test)]
 mod tests;
+
+#[cfg(test)]
+mod repair_tests;
 
 #[cfg(test)]
 mod branch_tests;

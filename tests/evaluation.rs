@@ -157,10 +157,27 @@ fn the_seds_base_is_fitted_to_the_same_samples_and_reshaped() {
     assert!(eval.trained.selected < linear.trained.selected);
     assert!(g.vrmse <= 1.05 * s.vrmse, "GP-MDS {} vs SEDS {}", g.vrmse, s.vrmse);
     assert!(g.all_reached(), "{g:?}");
-    let funnel = EvalParams { base: BaseChoice::Seds(seds), ..unit_params() }.check().unwrap();
-    let with_funnel = evaluate(&demos, [0.0, 0.0], &funnel).unwrap();
-    assert!(with_funnel.gpmds_scores.all_reached(), "{:?}", with_funnel.gpmds_scores);
-    assert!(with_funnel.gpmds_scores.dtwd <= 1.05 * s.dtwd, "{:?} vs SEDS {s:?}", with_funnel.gpmds_scores);
+    // The funnel alone (no repair pass) pulls the reproductions onto the demonstrations.
+    let funnel = |repair| {
+        let params = EvalParams { base: BaseChoice::Seds(seds.clone()), repair, ..unit_params() };
+        evaluate(&demos, [0.0, 0.0], &params.check().unwrap()).unwrap()
+    };
+    let (one_pass, repaired) = (funnel(false), funnel(true));
+    let f = one_pass.gpmds_scores;
+    assert!(f.all_reached(), "{f:?}");
+    assert!(f.dtwd <= 1.05 * s.dtwd, "{f:?} vs SEDS {s:?}");
+    // Its rows turn the flow beside each curl by the funnel's angle, over the neighbouring curls'
+    // samples, which SEDS already followed; the repair pass turns it back there (a few more rows) and
+    // gives up part of the pull: e_dot and Vrmse fall towards SEDS's, DTWD rises to about SEDS's.
+    let r = repaired.gpmds_scores;
+    eprintln!(
+        "funnel: one pass {f:?}, M {}\n        repaired {r:?}, M {}",
+        one_pass.trained.selected, repaired.trained.selected
+    );
+    assert!(r.all_reached(), "{r:?}");
+    assert!(repaired.trained.selected > one_pass.trained.selected);
+    assert!(r.edot < 0.5 * f.edot && r.vrmse < 0.5 * f.vrmse, "repaired {r:?} vs one pass {f:?}");
+    assert!(r.edot < 1.2 * s.edot, "repaired e_dot {} vs SEDS {}", r.edot, s.edot);
 }
 
 #[test]

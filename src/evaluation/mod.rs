@@ -94,6 +94,11 @@ pub struct EvalParams {
     /// (finite, >= 0; 0 = off, the default): samples before the demonstration has moved this far from
     /// its first sample (summing the offered samples' steps) are skipped and not counted as collected.
     pub start_trim: f64,
+    /// After all demonstrations are offered, offer each sample once more as a repair
+    /// ([`GpMds::offer_repair`]: where the base points within J2 of the sample and the reshaped flow no
+    /// longer does, a row without funnel rows). Default true; false gives the one-pass model of
+    /// session 25 and before (EVALUATION.md, "A repair pass").
+    pub repair: bool,
 }
 
 /// Default [`EvalParams::held_out_length_scale`]: 0.075 (3.75 mm at `scale = 50`), the order of
@@ -109,7 +114,7 @@ impl Default for EvalParams {
     /// funnel on ([`FunnelParams::default`]), every 5th sample, reach radius 1, horizon and fair
     /// factor 3x the demonstration's duration, the displaced-start protocol with
     /// [`DisplacedParams::default`]; the held-out protocol at l = [`HELD_OUT_LENGTH_SCALE`], no start
-    /// trim.
+    /// trim, the repair pass on.
     fn default() -> Self {
         let defaults = ModelSettings::default();
         let gp = GpParams { length_scale: 0.2, ..defaults.gp };
@@ -125,6 +130,7 @@ impl Default for EvalParams {
             held_out_anchors: Anchors::Off,
             held_out_length_scale: HELD_OUT_LENGTH_SCALE,
             start_trim: 0.0,
+            repair: true,
         }
     }
 }
@@ -254,8 +260,10 @@ pub fn train_gpmds(
 }
 
 /// The offering part of [`train_gpmds`] on an existing model: one stroke per demonstration (with its
-/// median speed), every `subsample`-th normalised sample offered in time order. Returns the number
-/// offered. Cost: one [`GpMds::offer`] per offered sample, O(M^2) per selected one.
+/// median speed), every `subsample`-th normalised sample offered in time order; then, with
+/// [`EvalParams::repair`], the same samples once more, one stroke per demonstration, each through
+/// [`GpMds::offer_repair`]. Returns the number offered in the first pass. Cost: one [`GpMds::offer`]
+/// (and one repair test) per offered sample, O(M^2) per selected one.
 pub(crate) fn offer_demonstrations(
     model: &mut GpMds,
     demos: &[Demonstration2],
@@ -271,6 +279,15 @@ pub(crate) fn offer_demonstrations(
         for (u, v) in stroke.iter().skip(start_trimmed(&stroke, trim)) {
             model.offer(u, v)?;
             collected += 1;
+        }
+    }
+    if p.repair {
+        for stroke in normalised_samples(demos, attractor, params) {
+            model.begin_stroke();
+            model.set_stroke_speed(median_speed(&stroke));
+            for (u, v) in stroke.iter().skip(start_trimmed(&stroke, trim)) {
+                model.offer_repair(u, v)?;
+            }
         }
     }
     Ok(collected)
@@ -517,6 +534,44 @@ mod tests {
             let x = model.training_point(i).0;
             assert!(x[0] < 2.0 - 0.45, "row {i} at {x:?} lies in the trimmed first 0.5 of path");
         }
+    }
+
+    #[test]
+    fn the_repair_pass_appends_rows_where_a_later_demonstration_turned_a_reproduced_one() {
+        // Demonstration 1 runs straight at the attractor, as the linear base does; demonstration 2,
+        // 0.1 beside it, weaves, and its rows turn the flow over demonstration 1.
+        let t: Vec<f64> = (0..100).map(|i| i as f64 * 0.02).collect();
+        let straight = t.iter().map(|&t| [2.0 - t, 0.0]).collect();
+        let weaving = t.iter().map(|&t| [2.0 - t, 0.1 + 0.3 * (3.0 * t).sin()]).collect();
+        let demos = [
+            Demonstration2::from_positions(t.clone(), straight).unwrap(),
+            Demonstration2::from_positions(t.clone(), weaving).unwrap(),
+        ];
+        let trained = |repair| {
+            let params = EvalParams { scale: 1.0, repair, ..EvalParams::default() }.check().unwrap();
+            let base = fit_base(&demos, [0.0, 0.0], &params).unwrap();
+            let mut model = GpMds::new(base.inner().clone(), params.get().model).unwrap();
+            let n = offer_demonstrations(&mut model, &demos, [0.0, 0.0], &params).unwrap();
+            (n, model)
+        };
+        let ((n1, one_pass), (n2, repaired)) = (trained(false), trained(true));
+        assert_eq!(n1, n2, "the repair pass offers nothing new");
+        assert!(repaired.len() > one_pass.len(), "{} rows, {} before", repaired.len(), one_pass.len());
+        for i in 0..one_pass.len() {
+            assert_eq!(repaired.training_point(i), one_pass.training_point(i), "row {i} of the first pass");
+        }
+        let mut on_straight = 0;
+        for i in one_pass.len()..repaired.len() {
+            let x = repaired.training_point(i).0;
+            assert!(!repaired.is_funnel_row(i), "repair row {i} is a funnel row");
+            let weave = 0.1 + 0.3 * (3.0 * (2.0 - x[0])).sin();
+            assert!(
+                x[1].abs() < 1e-12 || (x[1] - weave).abs() < 1e-9,
+                "repair row {i} at {x:?} is no sample"
+            );
+            on_straight += usize::from(x[1].abs() < 1e-12);
+        }
+        assert!(on_straight > 0, "no repair on the straight demonstration");
     }
 
     #[test]

@@ -19,6 +19,8 @@ usage: gpmds-eval --lasa DIR [--shape NAME]... [--base linear|seds] [--out DIR] 
   --direction-only  learn the direction only (kappa = 0 targets); default: speed and direction
   --horizon F       reproduction horizon / the demonstration's duration (default 3)
   --no-displaced    skip the displaced-start protocol
+  --no-repair       no repair pass after the demonstrations (default: each sample offered once more
+                    where the base reproduced its direction and the reshaped flow no longer does)
   --ring K          displaced starts per demonstration start, on a circle (default 8)
   --ring-radius MM  radius of that circle, mm (default 10)
   --displaced-rk4   integrate displaced starts with RK4 at the demo step (default: adaptive Dormand-Prince)
@@ -133,6 +135,8 @@ pub struct Args {
     pub grid: usize,
     /// Integrate displaced starts with RK4 (else adaptive).
     pub displaced_rk4: bool,
+    /// Run the repair pass ([`gpmds::evaluation::EvalParams::repair`]).
+    pub repair: bool,
 }
 
 /// What the command line asked for.
@@ -168,6 +172,7 @@ pub fn parse(args: impl IntoIterator<Item = std::ffi::OsString>) -> Result<Comma
     let mut direction_only = false;
     let mut displaced = true;
     let mut displaced_rk4 = false;
+    let mut repair = true;
     let (mut ring, mut ring_radius, mut grid) = (8, 10.0, 12);
     let text = |v: std::ffi::OsString, what: &str| {
         v.into_string().map_err(|v| format!("{what} is not valid UTF-8: {}", v.to_string_lossy()))
@@ -293,6 +298,7 @@ pub fn parse(args: impl IntoIterator<Item = std::ffi::OsString>) -> Result<Comma
             Long("direction-only") => direction_only = true,
             Long("no-displaced") => displaced = false,
             Long("displaced-rk4") => displaced_rk4 = true,
+            Long("no-repair") => repair = false,
             Long("ring") => {
                 ring = count(text(parser.value().map_err(|e| e.to_string())?, "--ring")?, "--ring")?
             }
@@ -338,6 +344,7 @@ pub fn parse(args: impl IntoIterator<Item = std::ffi::OsString>) -> Result<Comma
         ring_radius,
         grid,
         displaced_rk4,
+        repair,
     })))
 }
 
@@ -434,6 +441,9 @@ mod tests {
         }
         assert_eq!(a.envelope, None);
         assert_eq!((a.held_out_length_scale, a.start_trim), (None, 0.0));
+        assert!(a.repair, "the repair pass is on by default");
+        let Ok(Command::Run(a)) = run(&["--lasa", "x", "--no-repair"]) else { panic!("should parse") };
+        assert!(!a.repair);
         let Ok(Command::Run(a)) = run(&["--lasa", "x", "--heldout-length-scale", "0.2", "--start-trim", "5"])
         else {
             panic!("should parse")

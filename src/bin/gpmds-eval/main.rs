@@ -84,6 +84,7 @@ fn settings(a: &args::Args) -> Result<CheckedEvalParams, String> {
         model,
         held_out_length_scale: a.held_out_length_scale.unwrap_or(defaults.held_out_length_scale),
         start_trim: a.start_trim,
+        repair: a.repair,
         horizon_factor: a.horizon,
         displaced,
         held_out_anchors: a.held_out_anchors,
@@ -426,8 +427,13 @@ fn settings_text(a: &args::Args, params: &CheckedEvalParams, res: &Results) -> S
     }
     let _ = writeln!(
         md,
-        "Settings: scale {} mm per unit, every {}th sample, start trim {} mm, model {:?}, base {:?}.",
-        p.scale, p.subsample, p.start_trim, p.model, p.base
+        "Settings: scale {} mm per unit, every {}th sample, start trim {} mm, repair pass {}, model {:?}, base {:?}.",
+        p.scale,
+        p.subsample,
+        p.start_trim,
+        if p.repair { "on" } else { "off (`--no-repair`)" },
+        p.model,
+        p.base
     );
     md
 }
