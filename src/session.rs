@@ -42,6 +42,15 @@ pub enum Operation {
         /// The reference speed `v`.
         reference_speed: f64,
     },
+    /// A repair pass over a demonstration offered before: its training pairs in order, each through
+    /// [`GpMds::offer_repair`] (a row only where the base followed the pair and the reshaped flow no
+    /// longer does), with the demonstration's reference speed if it had one.
+    Repair {
+        /// Training pairs in order.
+        pairs: Vec<TrainingPair>,
+        /// The reference speed `v` (finite and > 0), as in [`Operation::Demonstration`].
+        reference_speed: Option<f64>,
+    },
     /// Removal of the GP training point with this index.
     DeletePoint(usize),
     /// Removal of everything before it.
@@ -52,16 +61,32 @@ impl Operation {
     /// The training pairs of a stroke or a demonstration; `None` for other operations.
     pub fn pairs(&self) -> Option<&[TrainingPair]> {
         match self {
-            Self::Stroke(pairs) | Self::Demonstration { pairs, .. } => Some(pairs),
+            Self::Stroke(pairs) | Self::Demonstration { pairs, .. } | Self::Repair { pairs, .. } => {
+                Some(pairs)
+            }
             Self::DeletePoint(_) | Self::Clear => None,
+        }
+    }
+
+    /// True for a [`Operation::Repair`].
+    pub fn is_repair(&self) -> bool {
+        matches!(self, Self::Repair { .. })
+    }
+
+    /// The reference speed of a demonstration or a repair, if it has one.
+    fn reference_speed(&self) -> Option<f64> {
+        match self {
+            Self::Demonstration { reference_speed, .. } => Some(*reference_speed),
+            Self::Repair { reference_speed, .. } => *reference_speed,
+            _ => None,
         }
     }
 
     /// Starts this stroke's or demonstration's stroke in `model` (with the demonstration's reference).
     fn begin_in(&self, model: &mut GpMds) {
         model.begin_stroke();
-        if let Self::Demonstration { reference_speed, .. } = self {
-            model.set_stroke_speed(*reference_speed);
+        if let Some(v) = self.reference_speed() {
+            model.set_stroke_speed(v);
         }
     }
 }
@@ -118,8 +143,10 @@ struct ActiveStroke {
     pruned: bool,
     /// [`Session::active_stroke_number`].
     serial: u64,
-    /// Set for a demonstration ([`Session::begin_demonstration`]).
+    /// Set for a demonstration ([`Session::begin_demonstration`]) or a repair with a reference.
     reference_speed: Option<f64>,
+    /// A repair pass ([`Session::begin_repair`]): pairs go through [`GpMds::offer_repair`].
+    repair: bool,
 }
 
 /// Bookkeeping for an applied stroke, so that undoing it can truncate instead of replaying.
@@ -243,6 +270,7 @@ impl Session {
             pruned: false,
             serial: self.strokes_begun,
             reference_speed: None,
+            repair: false,
         });
         self.strokes_begun += 1;
         Ok(())
@@ -258,6 +286,25 @@ impl Session {
         self.model.set_stroke_speed(reference_speed);
         if let Some(active) = self.active.as_mut() {
             active.reference_speed = Some(reference_speed);
+        }
+        Ok(())
+    }
+
+    /// Starts a repair pass over a demonstration offered before (ending any active stroke): the pairs
+    /// pushed next ([`Session::push_pairs`]) go through [`GpMds::offer_repair`], and a pair it does
+    /// not judge leaves no point record; the stroke is recorded as an [`Operation::Repair`] with
+    /// `reference_speed` (the demonstration's, if it had one) for the rest rule. Errors: a reference
+    /// speed not finite and > 0 (nothing changes).
+    pub fn begin_repair(&mut self, reference_speed: Option<f64>) -> Result<()> {
+        if let Some(v) = reference_speed {
+            check_reference_speed(v)?;
+        }
+        self.begin_stroke()?;
+        if let Some(v) = reference_speed {
+            self.model.set_stroke_speed(v);
+        }
+        if let Some(active) = self.active.as_mut() {
+            (active.reference_speed, active.repair) = (reference_speed, true);
         }
         Ok(())
     }
@@ -300,16 +347,32 @@ impl Session {
 
     fn offer_pairs(&mut self, pairs: Vec<TrainingPair>) -> Result<Offered> {
         let mut done = Offered::default();
+        let repair = self.active.as_ref().is_some_and(|a| a.repair);
         for pair in pairs {
-            let decision = self.model.offer(&pair.x, &pair.xdot)?;
-            self.record(&pair, decision);
+            let decision = self.offer_recorded(&pair, repair)?;
             if let Some(active) = self.active.as_mut() {
-                active.pruned |= decision.pruned.is_some();
+                active.pruned |= decision.is_some_and(|d| d.pruned.is_some());
                 active.pairs.push(pair);
             }
-            done = done.plus(Offered { offered: 1, accepted: usize::from(decision.accepted) });
+            if let Some(d) = decision {
+                done = done.plus(Offered { offered: 1, accepted: usize::from(d.accepted) });
+            }
         }
         Ok(done)
+    }
+
+    /// Offers `pair` to the model, as a repair if `repair` ([`GpMds::offer_repair`]), and records the
+    /// point when it was judged; the decision, `None` for a repair not judged. Live strokes and
+    /// replays offer through here alike.
+    fn offer_recorded(&mut self, pair: &TrainingPair, repair: bool) -> Result<Option<Decision>> {
+        let decision = match repair {
+            true => self.model.offer_repair(&pair.x, &pair.xdot)?,
+            false => Some(self.model.offer(&pair.x, &pair.xdot)?),
+        };
+        if let Some(d) = decision {
+            self.record(pair, d);
+        }
+        Ok(decision)
     }
 
     fn record(&mut self, pair: &TrainingPair, decision: Decision) {
@@ -344,9 +407,12 @@ impl Session {
         let recorded = !active.pairs.is_empty();
         if recorded {
             let applied = Applied { gp_len_before, points_before, truncatable: !active.pruned };
-            let op = match active.reference_speed {
-                Some(reference_speed) => Operation::Demonstration { pairs: active.pairs, reference_speed },
-                None => Operation::Stroke(active.pairs),
+            let op = match (active.repair, active.reference_speed) {
+                (true, reference_speed) => Operation::Repair { pairs: active.pairs, reference_speed },
+                (false, Some(reference_speed)) => {
+                    Operation::Demonstration { pairs: active.pairs, reference_speed }
+                }
+                (false, None) => Operation::Stroke(active.pairs),
             };
             self.push_entry(op, applied, active.pen);
             self.redo.clear();
@@ -413,16 +479,17 @@ impl Session {
         let gp_len_before = self.model.len();
         let points_before = self.points.len();
         match op {
-            Operation::Stroke(pairs) | Operation::Demonstration { pairs, .. } => {
-                if let Operation::Demonstration { reference_speed, .. } = op {
-                    check_reference_speed(*reference_speed)?;
+            Operation::Stroke(pairs)
+            | Operation::Demonstration { pairs, .. }
+            | Operation::Repair { pairs, .. } => {
+                if let Some(v) = op.reference_speed() {
+                    check_reference_speed(v)?;
                 }
                 op.begin_in(&mut self.model);
                 let mut pruned = false;
                 for pair in pairs {
-                    let decision = self.model.offer(&pair.x, &pair.xdot)?;
-                    pruned |= decision.pruned.is_some();
-                    self.record(pair, decision);
+                    let decision = self.offer_recorded(pair, op.is_repair())?;
+                    pruned |= decision.is_some_and(|d| d.pruned.is_some());
                 }
                 self.model.end_stroke();
                 Ok(Applied { gp_len_before, points_before, truncatable: !pruned })

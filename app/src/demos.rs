@@ -36,14 +36,22 @@ pub fn demos_panel(ui: &mut Ui, state: &mut DemosState) -> DemosAction {
             action.feed = true;
         }
         if ui.add_enabled(loaded, egui::Button::new("Clear")).clicked() {
-            *state =
-                DemosState { subsample: state.subsample, per_frame: state.per_frame, ..Default::default() };
+            *state = DemosState {
+                subsample: state.subsample,
+                per_frame: state.per_frame,
+                repair: state.repair,
+                ..Default::default()
+            };
             action.clear = true;
         }
         action.learn_seds = ui.add_enabled(loaded, egui::Button::new("Learn SEDS")).clicked();
     });
     ui.add(egui::Slider::new(&mut state.subsample, 1..=50).text("every n-th sample"));
     ui.add(egui::Slider::new(&mut state.per_frame, 1..=50).text("pairs per frame"));
+    ui.checkbox(&mut state.repair, "repair pass").on_hover_text(
+        "After the demonstrations, offer each sample again where the original system followed it \
+         and the reshaped flow no longer does (as gpmds-eval trains)",
+    );
     if let Some(d) = &state.loaded {
         ui.label(format!(
             "{}: {} demos, {} samples, 1 unit = {:.1} data units",
@@ -54,10 +62,12 @@ pub fn demos_panel(ui: &mut Ui, state: &mut DemosState) -> DemosAction {
         ));
     }
     if let Some(p) = state.feeder.as_ref().map(Feeder::progress) {
-        ui.add(
-            egui::ProgressBar::new(p.offered as f32 / p.total.max(1) as f32)
-                .text(format!("feeding {}/{}", p.offered, p.total)),
-        );
+        ui.add(egui::ProgressBar::new(p.offered as f32 / p.total.max(1) as f32).text(format!(
+            "{} {}/{}",
+            if p.repairing { "repairing" } else { "feeding" },
+            p.offered,
+            p.total
+        )));
     }
     if let Some(m) = state.metrics {
         let updating = if state.metrics_updating() { "  (updating)" } else { "" };

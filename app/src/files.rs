@@ -199,7 +199,8 @@ impl GpmdsApp {
                 .into_iter()
                 .filter_map(|op| match op {
                     Operation::Stroke(pairs) | Operation::Demonstration { pairs, .. } => Some(pairs),
-                    Operation::DeletePoint(_) | Operation::Clear => None,
+                    // A repair re-offers pairs a demonstration brought already.
+                    Operation::Repair { .. } | Operation::DeletePoint(_) | Operation::Clear => None,
                 })
                 .flatten()
                 .collect();

@@ -298,6 +298,30 @@ fn loaded_demonstrations_feed_the_gp_frame_by_frame() {
 }
 
 #[test]
+fn the_repair_pass_is_on_by_default_and_can_be_switched_off() {
+    let csv = arcs_csv(2, 120, 20.0);
+    let fed = |untick: bool| {
+        let mut h = harness();
+        h.state_mut().open_bytes("arcs.csv", csv.as_bytes());
+        h.run_steps(2);
+        assert!(h.state().data().repair, "on by default");
+        if untick {
+            h.get_by_label("repair pass").click();
+            h.run_steps(1);
+            assert!(!h.state().data().repair);
+        }
+        h.get_by_label("Feed").click();
+        h.run_steps(40);
+        assert!(h.state().data().feeder.is_none(), "feeding finished");
+        (h.state().strokes().len(), h.state().status().collected)
+    };
+    let (with, without) = (fed(false), fed(true));
+    assert_eq!(without.0, 2, "one stroke per demonstration");
+    assert_eq!(with.0, 4, "and one repair stroke each");
+    assert!(with.1 >= without.1, "repairs only add judged points: {with:?} vs {without:?}");
+}
+
+#[test]
 fn learn_seds_from_loaded_demonstrations_switches_the_base_across_frames() {
     // Large enough that training outlasts a frame's 8 ms of SEDS work in an optimised test build.
     let csv = arcs_csv(6, 600, 15.0);

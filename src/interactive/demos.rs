@@ -160,12 +160,16 @@ pub struct FeedProgress {
     pub total: usize,
     /// Everything has been offered.
     pub done: bool,
+    /// The feeder is in its repair pass.
+    pub repairing: bool,
 }
 
 /// Streams loaded demonstrations into a session, a few pairs per frame, so the user sees each point
 /// accepted or rejected. Each demonstration enters as one stroke with its median speed as the rest
 /// rule's reference ([`Session::begin_demonstration`]), as `gpmds-eval` offers it (the funnel's rules
-/// tell strokes apart), and is undone as a whole. If something else ends the feeder's
+/// tell strokes apart), and is undone as a whole. With the repair pass on, every demonstration is then
+/// offered once more as a repair ([`Session::begin_repair`], [`crate::model::GpMds::offer_repair`]),
+/// again one stroke each, as `gpmds-eval` trains by default. If something else ends the feeder's
 /// stroke meanwhile (an undo, a new setting), the rest of the demonstration goes on in a new stroke;
 /// while another stroke is active (the user drawing) the feeder waits.
 #[derive(Debug, Clone)]
@@ -173,21 +177,36 @@ pub struct Feeder {
     queue: Vec<Vec<TrainingPair>>,
     /// Each demonstration's reference speed ([`crate::demonstration::median_speed`] of its pairs).
     speeds: Vec<f64>,
+    /// The stroke being fed: `0..n` the demonstrations, `n..2n` their repairs (with the repair pass).
     demo: usize,
     next: usize,
     offered: usize,
     total: usize,
+    /// Offer every demonstration again as a repair after all of them.
+    repair: bool,
     /// The feeder's stroke ([`Session::active_stroke_number`]), while one is open.
     stroke: Option<u64>,
 }
 
 impl Feeder {
-    /// A feeder over every `subsample`-th sample of `demos`. O(samples / subsample).
-    pub fn new(demos: &LoadedDemos, subsample: usize) -> Self {
+    /// A feeder over every `subsample`-th sample of `demos`, with the repair pass if `repair`.
+    /// O(samples / subsample).
+    pub fn new(demos: &LoadedDemos, subsample: usize, repair: bool) -> Self {
         let queue = demos.training_pairs(subsample);
-        let total = queue.iter().map(Vec::len).sum();
+        let passes = if repair { 2 } else { 1 };
+        let total = passes * queue.iter().map(Vec::len).sum::<usize>();
         let speeds = queue.iter().map(|d| median_speed(d.iter().map(|p| p.xdot.as_slice()))).collect();
-        Self { queue, speeds, demo: 0, next: 0, offered: 0, total, stroke: None }
+        Self { queue, speeds, demo: 0, next: 0, offered: 0, total, repair, stroke: None }
+    }
+
+    /// Strokes to feed: the demonstrations, and their repairs with the repair pass.
+    fn strokes(&self) -> usize {
+        if self.repair { 2 * self.queue.len() } else { self.queue.len() }
+    }
+
+    /// The pairs of stroke `k` (a demonstration or its repair).
+    fn pairs_of(&self, k: usize) -> Option<&Vec<TrainingPair>> {
+        (k < self.strokes()).then(|| self.queue.get(k % self.queue.len().max(1))).flatten()
     }
 
     /// Offers up to `per_frame` (at least 1) more pairs, stopping early once `budget_ms` is spent
@@ -201,27 +220,31 @@ impl Feeder {
     ) -> crate::Result<FeedProgress> {
         let t0 = clock::now_ms();
         for _ in 0..per_frame.max(1) {
-            let Some(pair) = self.queue.get(self.demo).and_then(|d| d.get(self.next)).cloned() else {
+            let Some(pair) = self.pairs_of(self.demo).and_then(|d| d.get(self.next)).cloned() else {
                 break;
             };
             match session.active_stroke_number() {
                 Some(id) if Some(id) != self.stroke => break,
                 Some(_) => {}
                 None => {
-                    match self.speeds.get(self.demo).copied().filter(|v| v.is_finite() && *v > 0.0) {
-                        Some(v) => session.begin_demonstration(v)?,
+                    let n = self.queue.len();
+                    let speed =
+                        self.speeds.get(self.demo % n.max(1)).copied().filter(|v| v.is_finite() && *v > 0.0);
+                    match (self.demo >= n, speed) {
+                        (true, speed) => session.begin_repair(speed)?,
+                        (false, Some(v)) => session.begin_demonstration(v)?,
                         // All at rest: no reference, a plain stroke.
-                        None => session.begin_stroke()?,
+                        (false, None) => session.begin_stroke()?,
                     }
                     self.stroke = session.active_stroke_number();
                 }
             }
             if let Err(e) = session.push_pairs(vec![pair]) {
-                self.demo = self.queue.len();
+                self.demo = self.strokes();
                 return Err(e);
             }
             (self.next, self.offered) = (self.next + 1, self.offered + 1);
-            if self.queue.get(self.demo).is_some_and(|d| self.next >= d.len()) {
+            if self.pairs_of(self.demo).is_some_and(|d| self.next >= d.len()) {
                 if self.stroke.is_some() && session.active_stroke_number() == self.stroke {
                     session.end_stroke();
                 }
@@ -236,7 +259,12 @@ impl Feeder {
 
     /// Progress without stepping.
     pub fn progress(&self) -> FeedProgress {
-        FeedProgress { offered: self.offered, total: self.total, done: self.offered >= self.total }
+        FeedProgress {
+            offered: self.offered,
+            total: self.total,
+            done: self.offered >= self.total,
+            repairing: self.demo >= self.queue.len() && self.demo < self.strokes(),
+        }
     }
 }
 
@@ -255,11 +283,21 @@ pub struct DemosState {
     pub subsample: usize,
     /// Pairs offered per frame while feeding (>= 1).
     pub per_frame: usize,
+    /// Feed with the repair pass ([`Feeder`]).
+    pub repair: bool,
 }
 
 impl Default for DemosState {
     fn default() -> Self {
-        Self { loaded: None, feeder: None, metrics: None, metrics_job: None, subsample: 10, per_frame: 4 }
+        Self {
+            loaded: None,
+            feeder: None,
+            metrics: None,
+            metrics_job: None,
+            subsample: 10,
+            per_frame: 4,
+            repair: true,
+        }
     }
 }
 
@@ -276,7 +314,7 @@ impl DemosState {
 
     /// Starts streaming the loaded demonstrations (no-op without any).
     pub fn start_feed(&mut self) {
-        self.feeder = self.loaded.as_ref().map(|d| Feeder::new(d, self.subsample));
+        self.feeder = self.loaded.as_ref().map(|d| Feeder::new(d, self.subsample, self.repair));
     }
 
     /// Advances the feeder one frame; returns true if the session changed. An error stops the
@@ -396,7 +434,7 @@ pub(crate) mod tests {
         let d = LoadedDemos::from_bytes("arcs.csv", synthetic_csv().as_bytes()).unwrap();
         let mut s = session();
         let before = demo_metrics(&d, s.model()).unwrap();
-        let mut feeder = Feeder::new(&d, 5);
+        let mut feeder = Feeder::new(&d, 5, false);
         let total = feeder.progress().total;
         assert_eq!(total, 40);
         let mut frames = 0;
@@ -438,11 +476,95 @@ pub(crate) mod tests {
         assert!(after.edot < before.edot, "{before:?} -> {after:?}");
     }
 
+    /// A straight demonstration into the origin, as the linear base flows, and a weaving one beside
+    /// it whose rows turn the flow over the first, as CSV text in "mm", 100 samples each.
+    fn straight_and_weaving_csv() -> String {
+        let mut s = String::from("demo,t,x,y\n");
+        for i in 0..100 {
+            let u = i as f64 / 99.0;
+            writeln!(s, "0,{},{},0", u * 2.0, -60.0 * (1.0 - u)).unwrap();
+        }
+        for i in 0..100 {
+            let u = i as f64 / 99.0;
+            let y = (3.0 + 9.0 * (3.0 * std::f64::consts::PI * u).sin()) * (1.0 - u);
+            writeln!(s, "1,{},{},{y}", u * 2.0, -60.0 * (1.0 - u)).unwrap();
+        }
+        s
+    }
+
+    #[test]
+    fn the_repair_pass_follows_the_demonstrations_as_gpmds_eval_trains_and_undoes_exactly() {
+        let d = LoadedDemos::from_bytes("two.csv", straight_and_weaving_csv().as_bytes()).unwrap();
+        let (mut one_pass, mut s) = (session(), session());
+        let mut feeder = Feeder::new(&d, 2, false);
+        while !feeder.step(&mut one_pass, 7, f64::INFINITY).unwrap().done {}
+        let mut feeder = Feeder::new(&d, 2, true);
+        assert_eq!(feeder.progress().total, 200, "every pair twice");
+        let mut repairing = false;
+        while let Ok(p) = feeder.step(&mut s, 7, f64::INFINITY) {
+            repairing |= p.repairing;
+            if p.done {
+                break;
+            }
+        }
+        assert!(repairing && feeder.progress().done && !feeder.progress().repairing);
+        assert_eq!(s.history_depth().0, 4, "two demonstrations and their two repairs");
+        let repaired = s.model().len() - one_pass.model().len();
+        assert!(repaired > 0, "the weaving demonstration turned the flow over the straight one");
+        // The model is what `gpmds-eval` trains: one pass, then one repair stroke per demonstration.
+        let mut eval_like =
+            crate::model::GpMds::new(s.model().base().clone(), *s.model().settings()).unwrap();
+        let speeds: Vec<f64> =
+            d.training_pairs(2).iter().map(|p| median_speed(p.iter().map(|q| q.xdot.as_slice()))).collect();
+        for repair in [false, true] {
+            for (pairs, v) in d.training_pairs(2).iter().zip(&speeds) {
+                eval_like.begin_stroke();
+                eval_like.set_stroke_speed(*v);
+                for p in pairs {
+                    match repair {
+                        true => drop(eval_like.offer_repair(&p.x, &p.xdot).unwrap()),
+                        false => drop(eval_like.offer(&p.x, &p.xdot).unwrap()),
+                    }
+                }
+                eval_like.end_stroke();
+            }
+        }
+        assert_eq!(eval_like.gp().weights(), s.model().gp().weights());
+        // One point record per judged repair, each a new row.
+        assert_eq!(s.counts().selected, one_pass.counts().selected + repaired);
+        // Saved and loaded, and re-judged from scratch, the repairs come back bit for bit (points
+        // compared without the decisions' errors, NaN near the attractor).
+        let points = |s: &Session| -> Vec<(Vec<f64>, bool, Option<usize>)> {
+            s.points().iter().map(|p| (p.x.clone(), p.decision.accepted, p.gp_index)).collect()
+        };
+        let loaded = Session::from_json(&s.to_json()).unwrap();
+        assert_eq!(loaded.model().gp().weights(), s.model().gp().weights());
+        assert_eq!(points(&loaded), points(&s));
+        let mut rejudged = s.clone();
+        let replay = rejudged.begin_rejudge(*s.model().settings()).unwrap();
+        assert!(rejudged.finish_replay(replay).unwrap());
+        assert_eq!(rejudged.model().gp().weights(), s.model().gp().weights());
+        // Undoing the two repairs gives the one-pass model back.
+        assert!(s.undo().unwrap() && s.undo().unwrap());
+        assert_eq!(s.model().gp().weights(), one_pass.model().gp().weights());
+        assert_eq!(points(&s), points(&one_pass));
+    }
+
+    #[test]
+    fn a_repair_needs_a_usable_reference_speed() {
+        let mut s = session();
+        assert!(s.begin_repair(Some(f64::NAN)).is_err());
+        assert!(s.begin_repair(Some(0.0)).is_err());
+        assert!(!s.stroke_active(), "nothing started");
+        s.begin_repair(None).unwrap();
+        assert!(s.stroke_active());
+    }
+
     #[test]
     fn the_feeder_waits_for_another_stroke_and_resumes_after_an_interruption() {
         let d = LoadedDemos::from_bytes("arcs.csv", synthetic_csv().as_bytes()).unwrap();
         let mut s = session();
-        let mut feeder = Feeder::new(&d, 5);
+        let mut feeder = Feeder::new(&d, 5, true);
         assert_eq!(feeder.step(&mut s, 2, f64::INFINITY).unwrap().offered, 2);
         // Something ends the feeder's stroke (an undo would): the demonstration goes on in a new one.
         s.end_stroke();

@@ -3,7 +3,7 @@
 //! blocks an interactive caller for the whole O(sum of adds) of a replay.
 //!
 //! **Identity.** A [`Replay`] runs exactly the calls of a blocking replay, in the same order, on a
-//! fresh session of its own (`begin_stroke`, one `offer` per pair, `end_stroke` per stroke; deletions
+//! fresh session of its own (`begin_stroke`, one `offer` (or `offer_repair`) per pair, `end_stroke` per stroke; deletions
 //! and clears whole), so the session [`Session::finish_replay`] installs equals the blocking result
 //! bit for bit, however the work was split (tested in `src/session/tests.rs`). The session being
 //! replayed is not touched until then; a replay started before the session changed is refused.
@@ -135,9 +135,9 @@ impl Replay {
                 }
             };
             if let Some(pair) = pairs.get(self.next_pair) {
-                let decision = self.fresh.model.offer(&pair.x, &pair.xdot)?;
-                self.fresh.record(pair, decision);
-                self.stroke = Some((gp_len_before, points_before, pruned || decision.pruned.is_some()));
+                let decision = self.fresh.offer_recorded(pair, op.is_repair())?;
+                let pruned_now = decision.is_some_and(|d| d.pruned.is_some());
+                self.stroke = Some((gp_len_before, points_before, pruned || pruned_now));
                 self.next_pair += 1;
                 (spent, self.done) = (spent + 1, self.done + 1);
                 continue;
