@@ -151,6 +151,9 @@ impl LoadedDemos {
     }
 }
 
+/// In the repair pass, how many pairs [`Feeder::step`] may offer per pair it is allowed.
+pub const UNJUDGED_PER_JUDGED: usize = 16;
+
 /// How far a [`Feeder`] is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct FeedProgress {
@@ -210,8 +213,10 @@ impl Feeder {
     }
 
     /// Offers up to `per_frame` (at least 1) more pairs, stopping early once `budget_ms` is spent
-    /// (after at least one). On an error the feeder stops and reports it; the session keeps the pairs
-    /// already offered. Cost: the session's offer cost per pair.
+    /// (after at least one). In the repair pass only the pairs the repair judges count against
+    /// `per_frame` (at most [`UNJUDGED_PER_JUDGED`] times as many in all): the others cost two velocity
+    /// evaluations each and change nothing. On an error the feeder stops and reports it; the session
+    /// keeps the pairs already offered. Cost: the session's offer cost per pair.
     pub fn step(
         &mut self,
         session: &mut Session,
@@ -219,7 +224,8 @@ impl Feeder {
         budget_ms: f64,
     ) -> crate::Result<FeedProgress> {
         let t0 = clock::now_ms();
-        for _ in 0..per_frame.max(1) {
+        let (mut counted, mut pushed) = (0, 0);
+        while counted < per_frame.max(1) && pushed < UNJUDGED_PER_JUDGED * per_frame.max(1) {
             let Some(pair) = self.pairs_of(self.demo).and_then(|d| d.get(self.next)).cloned() else {
                 break;
             };
@@ -239,10 +245,15 @@ impl Feeder {
                     self.stroke = session.active_stroke_number();
                 }
             }
-            if let Err(e) = session.push_pairs(vec![pair]) {
-                self.demo = self.strokes();
-                return Err(e);
-            }
+            let judged = match session.push_pairs(vec![pair]) {
+                Ok(o) => o.offered,
+                Err(e) => {
+                    self.demo = self.strokes();
+                    return Err(e);
+                }
+            };
+            let repairing = self.demo >= self.queue.len();
+            (counted, pushed) = (counted + if repairing { judged } else { 1 }, pushed + 1);
             (self.next, self.offered) = (self.next + 1, self.offered + 1);
             if self.pairs_of(self.demo).is_some_and(|d| self.next >= d.len()) {
                 if self.stroke.is_some() && session.active_stroke_number() == self.stroke {
@@ -500,14 +511,18 @@ pub(crate) mod tests {
         while !feeder.step(&mut one_pass, 7, f64::INFINITY).unwrap().done {}
         let mut feeder = Feeder::new(&d, 2, true);
         assert_eq!(feeder.progress().total, 200, "every pair twice");
-        let mut repairing = false;
+        let (mut repair_steps, mut last) = (0, 0);
         while let Ok(p) = feeder.step(&mut s, 7, f64::INFINITY) {
-            repairing |= p.repairing;
+            assert!(p.offered - last <= UNJUDGED_PER_JUDGED * 7, "{} pairs in one step", p.offered - last);
+            repair_steps += usize::from(p.repairing || (p.done && last >= 100));
+            last = p.offered;
             if p.done {
                 break;
             }
         }
-        assert!(repairing && feeder.progress().done && !feeder.progress().repairing);
+        assert!(feeder.progress().done && !feeder.progress().repairing);
+        // Pairs the repair does not judge do not count against the 7 per step.
+        assert!(repair_steps > 0 && repair_steps < 100 / 7, "the repair pass took {repair_steps} steps");
         assert_eq!(s.history_depth().0, 4, "two demonstrations and their two repairs");
         let repaired = s.model().len() - one_pass.model().len();
         assert!(repaired > 0, "the weaving demonstration turned the flow over the straight one");
