@@ -522,7 +522,17 @@ impl GpMds {
     /// prunes: at most one removal per call). Errors (wrong length,
     /// non-finite values, numerical failure) leave the model unchanged.
     pub fn offer(&mut self, x: &[f64], xdot: &[f64]) -> Result<Decision> {
+        self.check_sample(x, xdot)?;
         self.offer_sample(x, xdot, true)
+    }
+
+    /// Errors unless `x` and `xdot` have the state's length and finite values. O(D).
+    fn check_sample(&self, x: &[f64], xdot: &[f64]) -> Result<()> {
+        let d = self.base.dim();
+        ensure_len("state", x, d)?;
+        ensure_len("velocity", xdot, d)?;
+        ensure_finite("state", x)?;
+        ensure_finite("velocity", xdot)
     }
 
     /// Offers `(x, xdot)` again as a **repair**, after the demonstrations it belongs to were offered: only
@@ -538,11 +548,8 @@ impl GpMds {
     /// to 30 (direction-only), for about 4% more rows (EVALUATION.md, "A repair pass"). Errors as
     /// [`GpMds::offer`]. Cost O(neighbours), plus O(M^2) when accepted.
     pub fn offer_repair(&mut self, x: &[f64], xdot: &[f64]) -> Result<Option<Decision>> {
+        self.check_sample(x, xdot)?;
         let d = self.base.dim();
-        ensure_len("state", x, d)?;
-        ensure_len("velocity", xdot, d)?;
-        ensure_finite("state", x)?;
-        ensure_finite("velocity", xdot)?;
         let Some(j2_max) = self.settings.selection.j2_max else { return Ok(None) };
         let (mut f, mut reshaped) = ([0.0; 3], [0.0; 3]);
         self.base.velocity_into(x, &mut f[..d]);
@@ -558,14 +565,9 @@ impl GpMds {
         self.offer_sample(x, xdot, false).map(Some)
     }
 
-    /// [`GpMds::offer`], with the funnel's part (its rows, and the earlier strokes' funnel rows an
-    /// accepted sample displaces) when `funnel` is set.
+    /// [`GpMds::offer`] on a checked sample ([`GpMds::check_sample`]), with the funnel's part (its rows,
+    /// and the earlier strokes' funnel rows an accepted sample displaces) when `funnel` is set.
     fn offer_sample(&mut self, x: &[f64], xdot: &[f64], funnel: bool) -> Result<Decision> {
-        let d = self.base.dim();
-        ensure_len("state", x, d)?;
-        ensure_len("velocity", xdot, d)?;
-        ensure_finite("state", x)?;
-        ensure_finite("velocity", xdot)?;
         if self.distance_to_attractor(x) <= self.settings.guards.blend_inner {
             return Ok(Decision::rejected(Reason::NearAttractor));
         }

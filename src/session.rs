@@ -281,13 +281,7 @@ impl Session {
     /// for the rest rule; it is recorded as an [`Operation::Demonstration`]. Errors: `v` not finite
     /// and > 0 (nothing changes).
     pub fn begin_demonstration(&mut self, reference_speed: f64) -> Result<()> {
-        check_reference_speed(reference_speed)?;
-        self.begin_stroke()?;
-        self.model.set_stroke_speed(reference_speed);
-        if let Some(active) = self.active.as_mut() {
-            active.reference_speed = Some(reference_speed);
-        }
-        Ok(())
+        self.begin_recorded(Some(reference_speed), false)
     }
 
     /// Starts a repair pass over a demonstration offered before (ending any active stroke): the pairs
@@ -296,6 +290,12 @@ impl Session {
     /// `reference_speed` (the demonstration's, if it had one) for the rest rule. Errors: a reference
     /// speed not finite and > 0 (nothing changes).
     pub fn begin_repair(&mut self, reference_speed: Option<f64>) -> Result<()> {
+        self.begin_recorded(reference_speed, true)
+    }
+
+    /// [`Session::begin_stroke`] with a reference speed for the rest rule and, if `repair`, as a repair
+    /// pass. Errors: a reference speed not finite and > 0 (nothing changes).
+    fn begin_recorded(&mut self, reference_speed: Option<f64>, repair: bool) -> Result<()> {
         if let Some(v) = reference_speed {
             check_reference_speed(v)?;
         }
@@ -304,7 +304,7 @@ impl Session {
             self.model.set_stroke_speed(v);
         }
         if let Some(active) = self.active.as_mut() {
-            (active.reference_speed, active.repair) = (reference_speed, true);
+            (active.reference_speed, active.repair) = (reference_speed, repair);
         }
         Ok(())
     }

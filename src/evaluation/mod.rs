@@ -270,22 +270,31 @@ pub(crate) fn offer_demonstrations(
     attractor: [f64; 2],
     params: &CheckedEvalParams,
 ) -> Result<usize> {
-    let mut collected = 0;
     let p = params.get();
     let trim = p.start_trim / p.scale;
-    for stroke in normalised_samples(demos, attractor, params) {
+    // Each demonstration's offered samples (after the trim) and its median speed, for both passes.
+    let strokes: Vec<_> = normalised_samples(demos, attractor, params)
+        .into_iter()
+        .map(|stroke| {
+            let speed = median_speed(&stroke);
+            let skip = start_trimmed(&stroke, trim);
+            (stroke.into_iter().skip(skip).collect::<Vec<_>>(), speed)
+        })
+        .collect();
+    let mut collected = 0;
+    for (stroke, speed) in &strokes {
         model.begin_stroke();
-        model.set_stroke_speed(median_speed(&stroke));
-        for (u, v) in stroke.iter().skip(start_trimmed(&stroke, trim)) {
+        model.set_stroke_speed(*speed);
+        for (u, v) in stroke {
             model.offer(u, v)?;
             collected += 1;
         }
     }
     if p.repair {
-        for stroke in normalised_samples(demos, attractor, params) {
+        for (stroke, speed) in &strokes {
             model.begin_stroke();
-            model.set_stroke_speed(median_speed(&stroke));
-            for (u, v) in stroke.iter().skip(start_trimmed(&stroke, trim)) {
+            model.set_stroke_speed(*speed);
+            for (u, v) in stroke {
                 model.offer_repair(u, v)?;
             }
         }

@@ -212,6 +212,11 @@ impl Feeder {
         (k < self.strokes()).then(|| self.queue.get(k % self.queue.len().max(1))).flatten()
     }
 
+    /// True while the stroke being fed is a repair.
+    fn in_repair(&self) -> bool {
+        self.demo >= self.queue.len() && self.demo < self.strokes()
+    }
+
     /// Offers up to `per_frame` (at least 1) more pairs, stopping early once `budget_ms` is spent
     /// (after at least one). In the repair pass only the pairs the repair judges count against
     /// `per_frame` (at most [`UNJUDGED_PER_JUDGED`] times as many in all): the others cost two velocity
@@ -233,10 +238,9 @@ impl Feeder {
                 Some(id) if Some(id) != self.stroke => break,
                 Some(_) => {}
                 None => {
-                    let n = self.queue.len();
-                    let speed =
-                        self.speeds.get(self.demo % n.max(1)).copied().filter(|v| v.is_finite() && *v > 0.0);
-                    match (self.demo >= n, speed) {
+                    let n = self.queue.len().max(1);
+                    let speed = self.speeds.get(self.demo % n).copied().filter(|v| v.is_finite() && *v > 0.0);
+                    match (self.in_repair(), speed) {
                         (true, speed) => session.begin_repair(speed)?,
                         (false, Some(v)) => session.begin_demonstration(v)?,
                         // All at rest: no reference, a plain stroke.
@@ -252,8 +256,7 @@ impl Feeder {
                     return Err(e);
                 }
             };
-            let repairing = self.demo >= self.queue.len();
-            (counted, pushed) = (counted + if repairing { judged } else { 1 }, pushed + 1);
+            (counted, pushed) = (counted + if self.in_repair() { judged } else { 1 }, pushed + 1);
             (self.next, self.offered) = (self.next + 1, self.offered + 1);
             if self.pairs_of(self.demo).is_some_and(|d| self.next >= d.len()) {
                 if self.stroke.is_some() && session.active_stroke_number() == self.stroke {
@@ -274,7 +277,7 @@ impl Feeder {
             offered: self.offered,
             total: self.total,
             done: self.offered >= self.total,
-            repairing: self.demo >= self.queue.len() && self.demo < self.strokes(),
+            repairing: self.in_repair(),
         }
     }
 }
