@@ -190,6 +190,13 @@ pub struct ModelSettings {
     /// [`DEFAULT_STROKE_REST_RATIO`].
     #[serde(default = "default_stroke_rest_ratio")]
     pub stroke_rest_ratio: f64,
+    /// A stroke's first samples, until one moves at `start_rest_ratio v` or faster (`v` the stroke's
+    /// reference speed, as for `stroke_rest_ratio`), are at rest too: the acceleration from rest at the
+    /// start of a recorded correction, where the pen turns before it settles on its path. 0 (the
+    /// default) switches the rule off; no reference speed, no rule. In `[0, 1]`. The held-out protocol
+    /// of `gpmds-eval` uses 0.8 (EVALUATION.md, "Held-out: the start of a correction").
+    #[serde(default)]
+    pub start_rest_ratio: f64,
     /// Which representative of a target's rotation enters the training set.
     #[serde(default)]
     pub branch: AngleBranch,
@@ -237,6 +244,7 @@ impl Default for ModelSettings {
             min_speed: 1e-6,
             rest_ratio: DEFAULT_REST_RATIO,
             stroke_rest_ratio: DEFAULT_STROKE_REST_RATIO,
+            start_rest_ratio: 0.0,
             branch: AngleBranch::LocalTargets,
             conflicts: None,
             funnel: None,
@@ -307,6 +315,13 @@ impl ModelSettings {
                 allowed: "0 <= stroke_rest_ratio < 1",
             });
         }
+        if !(0.0..=1.0).contains(&self.start_rest_ratio) {
+            return Err(Error::OutOfRange {
+                what: "start_rest_ratio",
+                value: self.start_rest_ratio,
+                allowed: "0 <= start_rest_ratio <= 1",
+            });
+        }
         Ok(self)
     }
 }
@@ -367,6 +382,9 @@ pub struct GpMds {
     stroke: u64,
     /// Reference speed of the current stroke for the rest rule, when the caller knows it.
     stroke_speed: Option<f64>,
+    /// Whether a sample of the current stroke has moved at `start_rest_ratio` times its reference
+    /// speed ([`ModelSettings::start_rest_ratio`]): the stroke's start is over.
+    stroke_moving: bool,
     /// Recent targets of the current stroke (outlier test).
     recent: VecDeque<[f64; MAX_THETA]>,
     revision: u64,
@@ -388,6 +406,7 @@ impl GpMds {
             strokes: Vec::new(),
             stroke: 0,
             stroke_speed: None,
+            stroke_moving: false,
             recent: VecDeque::new(),
             revision: 0,
         })
@@ -437,6 +456,7 @@ impl GpMds {
         self.recent.clear();
         self.stroke += 1;
         self.stroke_speed = None;
+        self.stroke_moving = false;
     }
 
     /// Sets the current stroke's reference speed `v` (for instance the median speed of its samples,
@@ -444,7 +464,8 @@ impl GpMds {
     /// [`GpMds::begin_stroke`], samples slower than `stroke_rest_ratio v`
     /// ([`ModelSettings::stroke_rest_ratio`]) are at rest as well as those slower than
     /// `rest_ratio |f(x)|`. This catches the rest and the start hook at a demonstration's start where
-    /// the base is slow too (a SEDS base fitted to demonstrations that start at rest). Live strokes,
+    /// the base is slow too (a SEDS base fitted to demonstrations that start at rest), and with
+    /// [`ModelSettings::start_rest_ratio`] the stroke's acceleration from rest. Live strokes,
     /// whose speed is not known ahead, leave it unset. A non-finite or non-positive `v` unsets it. O(1).
     pub fn set_stroke_speed(&mut self, v: f64) {
         self.stroke_speed = (v.is_finite() && v > 0.0).then_some(v);
@@ -577,8 +598,7 @@ impl GpMds {
         if self.modulation.theta_from_pair(&f, xdot, self.settings.min_speed, &mut target[..n]).is_err() {
             return Ok(Decision::rejected(Reason::CannotCompare));
         }
-        if is_at_rest(&f, xdot, self.settings.rest_ratio, self.settings.stroke_rest_ratio, self.stroke_speed)
-        {
+        if self.still_starting(xdot) || self.is_at_rest(&f, xdot) {
             return Ok(Decision::rejected(Reason::AtRest));
         }
         if self.settings.selection.direction_only {
@@ -619,6 +639,27 @@ impl GpMds {
             decision.funnel = self.offer_funnel(x, xdot, &target[..n])?;
         }
         Ok(decision)
+    }
+
+    /// Whether a demonstrated velocity is too slow, relative to the base velocity `f` there or to the
+    /// stroke's reference speed `v`, to tell a direction: `|xdot| < rest_ratio |f|` or
+    /// `|xdot| < stroke_rest_ratio v` (neither with a ratio of 0 or no reference speed). O(D).
+    fn is_at_rest(&self, f: &[f64], xdot: &[f64]) -> bool {
+        let s = &self.settings;
+        norm(xdot) < s.rest_ratio * norm(f)
+            || norm(xdot) < s.stroke_rest_ratio * self.stroke_speed.unwrap_or(0.0)
+    }
+
+    /// Whether `xdot` belongs to the current stroke's start ([`ModelSettings::start_rest_ratio`]):
+    /// no sample of the stroke, this one included, has yet moved at `start_rest_ratio v`. Ends the
+    /// start at the first that has. False without the rule or a reference speed. O(D).
+    fn still_starting(&mut self, xdot: &[f64]) -> bool {
+        let (ratio, Some(v)) = (self.settings.start_rest_ratio, self.stroke_speed) else { return false };
+        if ratio <= 0.0 || self.stroke_moving {
+            return false;
+        }
+        self.stroke_moving = norm(xdot) >= ratio * v;
+        !self.stroke_moving
     }
 
     /// Moves `target` to its branch ([`ModelSettings::branch`]) and returns its errors `(J1, J2)` against
@@ -932,12 +973,9 @@ impl GpMds {
     }
 }
 
-/// Whether a demonstrated velocity is too slow, relative to the base velocity there or to the
-/// stroke's reference speed, to tell a direction: `|xdot| < ratio |f(x)|` or
-/// `|xdot| < stroke_ratio v_stroke` (neither with a ratio of 0 or no reference speed). O(D).
-fn is_at_rest(f: &[f64], xdot: &[f64], ratio: f64, stroke_ratio: f64, stroke_speed: Option<f64>) -> bool {
-    let norm = |v: &[f64]| v.iter().map(|c| c * c).sum::<f64>().sqrt();
-    norm(xdot) < ratio * norm(f) || norm(xdot) < stroke_ratio * stroke_speed.unwrap_or(0.0)
+/// Euclidean norm. O(D).
+fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|c| c * c).sum::<f64>().sqrt()
 }
 
 impl Dynamics for GpMds {

@@ -21,6 +21,13 @@
 //! nothing is lost for reproduction; speed-ups and slow-downs down to `rest_ratio` times the base speed
 //! are still learned. Set `rest_ratio = 0` to recover the seed's rule.
 //!
+//! **A stroke's start.** With [`crate::model::ModelSettings::start_rest_ratio`] `r > 0` (default 0,
+//! off; 0.8 in `gpmds-eval`'s held-out protocol) and a reference speed `v`, a stroke's first samples are
+//! at rest too, until one moves at `r v` or faster: the acceleration from rest, where the pen turns
+//! before it settles on its path. Over a base that already brings the neighbouring starts onto their
+//! paths, those rows only turn the neighbours away (EVALUATION.md, "Held-out: the start of a
+//! correction"); where the starts must be learnt (over a base far from the data) the rule stays off.
+//!
 //! **Funnel.** With [`crate::model::ModelSettings::funnel`] on, each sample that passes the rest test
 //! brings virtual samples beside it ([`crate::model::FunnelParams`]); each is judged by the same `J1`
 //! and `J2` against the model as it is then, and counted in [`Decision::funnel`].

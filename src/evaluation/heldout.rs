@@ -5,7 +5,8 @@
 //! 1. SEDS ([`crate::seds::Seds::fit`], the given [`SedsParams`]) on every `subsample`-th normalised
 //!    sample of the `K - 1` others (as [`super::fit_base`] does with all of them);
 //! 2. GP-MDS over it trained on demonstration `k` only ([`super::train_gpmds`]) with the protocol's own
-//!    length scale ([`super::EvalParams::held_out_length_scale`]), after the optional [`Anchors`] from
+//!    length scale ([`super::EvalParams::held_out_length_scale`]) and start rule
+//!    ([`super::EvalParams::held_out_start_rest_ratio`]), after the optional [`Anchors`] from
 //!    the others ([`super::EvalParams::held_out_anchors`], off by default);
 //! 3. every demonstration reproduced by both systems ([`super::reproduce`], horizon
 //!    `horizon_factor T_j`): DTWD of demonstration `k` (the **held-out** score), mean DTWD over the
@@ -288,6 +289,7 @@ fn held_out_systems(
     let p = params.get();
     let mut settings = p.model;
     settings.gp.length_scale = p.held_out_length_scale;
+    settings.start_rest_ratio = p.held_out_start_rest_ratio;
     let mut model = GpMds::new(base.inner().clone(), settings)?;
     let anchors = p.held_out_anchors.insert(&mut model, &others, attractor, &params)?;
     let collected = offer_demonstrations(&mut model, std::slice::from_ref(held), attractor, &params)?;
@@ -381,6 +383,39 @@ mod tests {
             narrow.selected,
             wide.selected
         );
+    }
+
+    #[test]
+    fn the_held_out_demonstration_s_acceleration_from_rest_is_not_learnt() {
+        let mut demos = demos();
+        // The curl again, setting off from rest: its path parameter grows as t^2 over the first
+        // quarter of its duration, then at a constant rate.
+        let n = 200;
+        let t: Vec<f64> = (0..n).map(|i| 2.0 * i as f64 / (n - 1) as f64).collect();
+        let path = |t: f64| {
+            let s = if t < 0.5 { t * t } else { t - 0.25 } / 1.75;
+            let (r, a) = (1.0 - s, -1.0 + 1.6 * s);
+            [r * a.cos(), r * a.sin()]
+        };
+        demos[3] = Demonstration2::from_positions(t.clone(), t.iter().map(|&t| path(t)).collect()).unwrap();
+        let (params, seds) = setting();
+        let with = |r| EvalParams { held_out_start_rest_ratio: r, ..params.get().clone() }.check().unwrap();
+        let (_, _, off, _) = held_out_systems(&demos, [0.0, 0.0], &with(0.0), &seds, 3).unwrap();
+        let (_, _, on, _) = held_out_systems(&demos, [0.0, 0.0], &with(0.8), &seds, 3).unwrap();
+        assert_eq!(on.model.inner().settings().start_rest_ratio, 0.8);
+        assert_eq!(params.get().model.start_rest_ratio, 0.0, "the main protocol's rule is off");
+        assert_eq!(params.get().held_out_start_rest_ratio, super::super::HELD_OUT_START_REST_RATIO);
+        // Until the pen reaches 0.8 of its median speed (t = 0.4 at the latest here) nothing of the
+        // start is learnt; without the rule, rows are learnt there.
+        let start = path(0.0);
+        let near_start = |tr: &Trained| {
+            tr.training_points().iter().filter(|p| (p[0] - start[0]).hypot(p[1] - start[1]) < 0.08).count()
+        };
+        assert!(near_start(&off) > 0, "without the rule the start is learnt");
+        assert_eq!(near_start(&on), 0, "with it, the start is at rest");
+        assert!(on.selected < off.selected, "{} vs {} rows", on.selected, off.selected);
+        assert_eq!(on.collected, off.collected, "the start is offered (and judged at rest)");
+        assert!(EvalParams { held_out_start_rest_ratio: 1.5, ..params.get().clone() }.check().is_err());
     }
 
     #[test]

@@ -90,6 +90,10 @@ pub struct EvalParams {
     /// `model.gp.length_scale` there, so the funnel's offset (a multiple of `l`) follows it. The main
     /// protocol ignores it. Default [`HELD_OUT_LENGTH_SCALE`].
     pub held_out_length_scale: f64,
+    /// [`ModelSettings::start_rest_ratio`] of the held-out protocol (in `[0, 1]`; 0 = off): it replaces
+    /// `model.start_rest_ratio` there. The main protocol ignores it. Default
+    /// [`HELD_OUT_START_REST_RATIO`].
+    pub held_out_start_rest_ratio: f64,
     /// Path length at the start of each demonstration that is not offered to GP-MDS, data units
     /// (finite, >= 0; 0 = off, the default): samples before the demonstration has moved this far from
     /// its first sample (summing the offered samples' steps) are skipped and not counted as collected.
@@ -108,13 +112,20 @@ pub struct EvalParams {
 /// demonstrations' spacing").
 pub const HELD_OUT_LENGTH_SCALE: f64 = 0.075;
 
+/// Default [`EvalParams::held_out_start_rest_ratio`]: 0.8. A held-out demonstration corrects a base
+/// that already brings its neighbours' starts onto their paths; the rows of its own acceleration from
+/// rest (slow, turning) turned those neighbours away (Trapezoid, Line, Multi_Models_2), so until it
+/// first moves at 0.8 of its median speed it is not learnt (EVALUATION.md, "Held-out: the start of a
+/// correction"). The main protocol must learn the starts and keeps the rule off.
+pub const HELD_OUT_START_REST_RATIO: f64 = 0.8;
+
 impl Default for EvalParams {
     /// The setting used for the LASA evaluation (see EVALUATION.md): linear base with rate 1.5,
     /// [`ModelSettings::default`] except the length scale l = 0.2 (10 mm at `scale = 50`) and the
     /// funnel on ([`FunnelParams::default`]), every 5th sample, reach radius 1, horizon and fair
     /// factor 3x the demonstration's duration, the displaced-start protocol with
-    /// [`DisplacedParams::default`]; the held-out protocol at l = [`HELD_OUT_LENGTH_SCALE`], no start
-    /// trim, the repair pass on.
+    /// [`DisplacedParams::default`]; the held-out protocol at l = [`HELD_OUT_LENGTH_SCALE`] with the
+    /// start rule at [`HELD_OUT_START_REST_RATIO`], no start trim, the repair pass on.
     fn default() -> Self {
         let defaults = ModelSettings::default();
         let gp = GpParams { length_scale: 0.2, ..defaults.gp };
@@ -129,6 +140,7 @@ impl Default for EvalParams {
             displaced: Some(DisplacedParams::default()),
             held_out_anchors: Anchors::Off,
             held_out_length_scale: HELD_OUT_LENGTH_SCALE,
+            held_out_start_rest_ratio: HELD_OUT_START_REST_RATIO,
             start_trim: 0.0,
             repair: true,
         }
@@ -169,6 +181,7 @@ impl EvalParams {
         }
         self.held_out_anchors.check()?;
         ensure_positive("held-out length scale", self.held_out_length_scale)?;
+        ModelSettings { start_rest_ratio: self.held_out_start_rest_ratio, ..self.model }.check()?;
         crate::error::ensure_non_negative("start trim", self.start_trim)?;
         Ok(CheckedEvalParams(self.clone()))
     }

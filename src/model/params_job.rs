@@ -103,6 +103,7 @@ impl GpMds {
             strokes: keep.iter().map(|&i| self.strokes[i]).collect(),
             stroke: self.stroke,
             stroke_speed: self.stroke_speed,
+            stroke_moving: self.stroke_moving,
             recent: self.recent.clone(),
             revision: self.revision.wrapping_add(1),
         })

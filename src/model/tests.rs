@@ -268,3 +268,46 @@ fn the_stroke_reference_has_its_own_ratio() {
     assert!(ModelSettings { stroke_rest_ratio: 1.0, ..settings }.check().is_err());
     assert!(ModelSettings { stroke_rest_ratio: f64::NAN, ..settings }.check().is_err());
 }
+
+#[test]
+fn a_stroke_start_is_at_rest_until_the_stroke_first_moves_at_the_start_ratio() {
+    let settings = ModelSettings { start_rest_ratio: 0.8, ..ModelSettings::default() };
+    let base = linear();
+    // Samples across the flow (so each one would be learnt), at a given fraction of the stroke's
+    // reference speed `v`; every fraction is above the stroke rest ratio (0.4) and the base's (0.2).
+    let v = 1.0;
+    let sample = |k: usize, fraction: f64| {
+        let x = [0.8 - 0.1 * k as f64, 0.5];
+        let f = DVec2::from_slice(&base.velocity(&x));
+        let across = f.perp().normalize() * (fraction * v);
+        (x, [across.x, across.y])
+    };
+    let offer_stroke = |model: &mut GpMds, fractions: &[f64]| {
+        model.begin_stroke();
+        model.set_stroke_speed(v);
+        fractions
+            .iter()
+            .enumerate()
+            .map(|(k, &fr)| {
+                let (x, xdot) = sample(k, fr);
+                model.offer(&x, &xdot).unwrap().reason
+            })
+            .collect::<Vec<_>>()
+    };
+    let mut model = GpMds::new(base.clone(), settings).unwrap();
+    let reasons = offer_stroke(&mut model, &[0.5, 0.7, 0.9, 0.5, 0.6]);
+    assert_eq!(&reasons[..2], &[Reason::AtRest, Reason::AtRest], "the acceleration from rest");
+    assert!(reasons[2..].iter().all(|r| *r != Reason::AtRest), "after it, slow samples count: {reasons:?}");
+    assert_eq!(model.len(), 3, "no funnel by default: one row per learnt sample");
+    // Each stroke has its own start; without the reference speed, or with the rule off, none.
+    assert_eq!(offer_stroke(&mut model, &[0.5])[0], Reason::AtRest);
+    model.begin_stroke();
+    let (x, xdot) = sample(7, 0.5);
+    assert_ne!(model.offer(&x, &xdot).unwrap().reason, Reason::AtRest, "no reference speed");
+    let mut off = GpMds::new(base.clone(), ModelSettings::default()).unwrap();
+    assert_eq!(ModelSettings::default().start_rest_ratio, 0.0);
+    assert!(offer_stroke(&mut off, &[0.5, 0.7]).iter().all(|r| *r != Reason::AtRest));
+    assert!(ModelSettings { start_rest_ratio: 1.5, ..settings }.check().is_err());
+    assert!(ModelSettings { start_rest_ratio: f64::NAN, ..settings }.check().is_err());
+    assert!(ModelSettings { start_rest_ratio: 1.0, ..settings }.check().is_ok());
+}

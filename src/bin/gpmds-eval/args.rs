@@ -31,6 +31,10 @@ usage: gpmds-eval --lasa DIR [--shape NAME]... [--base linear|seds] [--out DIR] 
   --start-trim MM   do not offer the first MM of each demonstration's path (default 0: off)
   --rest-ratio R    samples slower than R |f(x)| are at rest and skipped (default 0.2; 0: off)
   --stroke-rest-ratio R  and those slower than R x the demonstration's median speed (default 0.4; 0: off)
+  --start-rest-ratio R  and a demonstration's first samples, until one moves at R x its median
+                    speed (main protocol; default 0: off)
+  --heldout-start-rest-ratio R  the same for the held-out protocol (default 0.8; 0: off, the
+                    held-out runs before session 27)
   --branch RULE     angle branch rule: local (default), prediction (before issue 11), principal
   --funnel D,DEG[,MAXDEG]  funnel: virtual samples D length scales beside each selected sample,
                     turned DEG degrees towards it, skipped where their target is more than MAXDEG
@@ -111,6 +115,10 @@ pub struct Args {
     pub rest_ratio: Option<f64>,
     /// Stroke rest-ratio override ([`gpmds::model::ModelSettings::stroke_rest_ratio`]).
     pub stroke_rest_ratio: Option<f64>,
+    /// Start rest-ratio override of the main protocol ([`gpmds::model::ModelSettings::start_rest_ratio`]).
+    pub start_rest_ratio: Option<f64>,
+    /// The held-out protocol's start rest ratio ([`gpmds::evaluation::EvalParams::held_out_start_rest_ratio`]).
+    pub held_out_start_rest_ratio: Option<f64>,
     /// Angle-branch rule override.
     pub branch: Option<gpmds::model::AngleBranch>,
     /// Funnel override: `Some(None)` switches it off.
@@ -163,6 +171,8 @@ pub fn parse(args: impl IntoIterator<Item = std::ffi::OsString>) -> Result<Comma
     let mut start_trim = 0.0;
     let mut rest_ratio = None;
     let mut stroke_rest_ratio = None;
+    let mut start_rest_ratio = None;
+    let mut held_out_start_rest_ratio = None;
     let mut branch = None;
     let mut funnel = None;
     let mut envelope = None;
@@ -232,6 +242,18 @@ pub fn parse(args: impl IntoIterator<Item = std::ffi::OsString>) -> Result<Comma
                     Ok(r) if (0.0..1.0).contains(&r) => Some(r),
                     _ => return Err(format!("--stroke-rest-ratio expects a number in [0, 1), got `{v}`")),
                 };
+            }
+            Long(flag @ ("start-rest-ratio" | "heldout-start-rest-ratio")) => {
+                let flag = flag.to_owned();
+                let v = text(parser.value().map_err(|e| e.to_string())?, &flag)?;
+                let r = match v.parse::<f64>() {
+                    Ok(r) if (0.0..=1.0).contains(&r) => r,
+                    _ => return Err(format!("--{flag} expects a number in [0, 1], got `{v}`")),
+                };
+                match flag.as_str() {
+                    "start-rest-ratio" => start_rest_ratio = Some(r),
+                    _ => held_out_start_rest_ratio = Some(r),
+                }
             }
             Long("branch") => {
                 use gpmds::model::AngleBranch;
@@ -332,6 +354,8 @@ pub fn parse(args: impl IntoIterator<Item = std::ffi::OsString>) -> Result<Comma
         start_trim,
         rest_ratio,
         stroke_rest_ratio,
+        start_rest_ratio,
+        held_out_start_rest_ratio,
         branch,
         funnel,
         envelope,
@@ -449,6 +473,16 @@ mod tests {
             panic!("should parse")
         };
         assert_eq!((a.held_out_length_scale, a.start_trim), (Some(0.2), 5.0));
+        assert_eq!((a.start_rest_ratio, a.held_out_start_rest_ratio), (None, None));
+        let Ok(Command::Run(a)) =
+            run(&["--lasa", "x", "--start-rest-ratio", "0.5", "--heldout-start-rest-ratio", "0"])
+        else {
+            panic!("should parse")
+        };
+        assert_eq!((a.start_rest_ratio, a.held_out_start_rest_ratio), (Some(0.5), Some(0.0)));
+        for bad in ["1.5", "-0.1", "NaN", "x"] {
+            assert!(run(&["--lasa", "x", "--heldout-start-rest-ratio", bad]).is_err(), "{bad}");
+        }
         let Ok(Command::Run(a)) = run(&["--lasa", "x", "--envelope", "speed"]) else {
             panic!("should parse")
         };

@@ -60,6 +60,9 @@ fn settings(a: &args::Args) -> Result<CheckedEvalParams, String> {
     if let Some(r) = a.stroke_rest_ratio {
         model.stroke_rest_ratio = r;
     }
+    if let Some(r) = a.start_rest_ratio {
+        model.start_rest_ratio = r;
+    }
     if let Some(b) = a.branch {
         model.branch = b;
     }
@@ -83,6 +86,7 @@ fn settings(a: &args::Args) -> Result<CheckedEvalParams, String> {
         base,
         model,
         held_out_length_scale: a.held_out_length_scale.unwrap_or(defaults.held_out_length_scale),
+        held_out_start_rest_ratio: a.held_out_start_rest_ratio.unwrap_or(defaults.held_out_start_rest_ratio),
         start_trim: a.start_trim,
         repair: a.repair,
         horizon_factor: a.horizon,
@@ -348,13 +352,16 @@ fn write_summary(a: &args::Args, params: &CheckedEvalParams, res: &Results) -> R
             md,
             "GP-MDS length scale of this protocol: **l = {} = {:.2} mm** (`--heldout-length-scale`; the \
              main protocol's is {} = {:.1} mm). Before the held-out demonstration GP-MDS holds: {:?} \
-             (`--heldout-anchors`). Start trim: {} mm (`--start-trim`).\n",
+             (`--heldout-anchors`). Start trim: {} mm (`--start-trim`). Start rule: the held-out \
+             demonstration's first samples, until one moves at {} x its median speed, are at rest \
+             (`--heldout-start-rest-ratio`; 0: off).\n",
             p.held_out_length_scale,
             p.held_out_length_scale * p.scale,
             p.model.gp.length_scale,
             p.model.gp.length_scale * p.scale,
             p.held_out_anchors,
-            p.start_trim
+            p.start_trim,
+            p.held_out_start_rest_ratio
         );
         md.push_str(&held_out_table(&res.held_out));
     }
