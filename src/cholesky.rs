@@ -213,6 +213,26 @@ impl IncrementalCholesky {
         }
     }
 
+    /// The diagonal of `(L L^T)^{-1}`: entry `i` is `|L^{-1} e_i|^2`, by forward substitution from row
+    /// `i` (the entries above it are zero). What leave-one-out predictions need
+    /// ([`crate::gp::GaussianProcess::loo_means`]). O(n^3 / 6), O(n) scratch.
+    pub fn inverse_diagonal(&self) -> Vec<f64> {
+        let n = self.n;
+        let (mut out, mut x) = (vec![0.0; n], vec![0.0; n]);
+        for (i, out) in out.iter_mut().enumerate() {
+            let mut sum = 0.0;
+            for r in i..n {
+                let row = self.row(r);
+                let rhs = if r == i { 1.0 } else { 0.0 };
+                let v = (rhs - dot(&row[i..r], &x[i..r])) / row[r];
+                x[r] = v;
+                sum += v * v;
+            }
+            *out = sum;
+        }
+        out
+    }
+
     /// Solves `L_k^T X = B` in place for `B` with `cols` columns stored row-major, where `L_k` is the
     /// leading `k x k` block of `L` and `k = min(b.len() / cols, n)` (rows of `B` past `k` are left
     /// alone).
@@ -421,6 +441,22 @@ mod tests {
             assert!((a - e).abs() < 1e-9);
         }
         assert_eq!(&lead[k..], &b[k..]);
+    }
+
+    #[test]
+    fn the_inverse_diagonal_is_that_of_the_solved_unit_vectors() {
+        let n = 13;
+        let k = spd(n, &[0.3, -1.2, 0.7, 2.1, -0.4]);
+        let chol = IncrementalCholesky::from_dense(n, &k).unwrap();
+        let diag = chol.inverse_diagonal();
+        for (i, d) in diag.iter().enumerate() {
+            let mut e = vec![0.0; n];
+            e[i] = 1.0;
+            chol.forward_solve(&mut e);
+            chol.back_solve(&mut e);
+            assert!((d - e[i]).abs() <= 1e-12 * e[i].abs(), "{i}: {d} vs {}", e[i]);
+        }
+        assert!(IncrementalCholesky::new().inverse_diagonal().is_empty());
     }
 
     #[test]

@@ -17,6 +17,7 @@ use crate::guards::GuardParams;
 use crate::modulation::Modulation;
 use crate::selection::{Decision, Reason, SelectionParams};
 
+mod compact;
 mod funnel;
 mod params_job;
 pub use funnel::{DEFAULT_MAX_DEVIATION, FunnelParams};

@@ -293,6 +293,9 @@ fn held_out_systems(
     let mut model = GpMds::new(base.inner().clone(), settings)?;
     let anchors = p.held_out_anchors.insert(&mut model, &others, attractor, &params)?;
     let collected = offer_demonstrations(&mut model, std::slice::from_ref(held), attractor, &params)?;
+    if let Some(tolerance) = p.compact {
+        model.compact(tolerance)?;
+    }
     let selected = model.len().saturating_sub(anchors);
     let model = Scaled::new(model, p.scale, attractor.to_vec())?;
     Ok((params, base, Trained { model, collected, selected }, anchors))

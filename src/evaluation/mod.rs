@@ -103,6 +103,11 @@ pub struct EvalParams {
     /// longer does, a row without funnel rows). Default true; false gives the one-pass model of
     /// session 25 and before (EVALUATION.md, "A repair pass").
     pub repair: bool,
+    /// After the demonstrations (and the repair pass), remove the rows the model without them
+    /// predicts within this fraction of the selection thresholds ([`GpMds::compact`], in `(0, 1]`), in
+    /// both protocols. Default `None` (off): it trades the direction-error target for fewer rows
+    /// (EVALUATION.md, "Compaction").
+    pub compact: Option<f64>,
 }
 
 /// Default [`EvalParams::held_out_length_scale`]: 0.075 (3.75 mm at `scale = 50`), the order of
@@ -143,6 +148,7 @@ impl Default for EvalParams {
             held_out_start_rest_ratio: HELD_OUT_START_REST_RATIO,
             start_trim: 0.0,
             repair: true,
+            compact: None,
         }
     }
 }
@@ -183,6 +189,15 @@ impl EvalParams {
         ensure_positive("held-out length scale", self.held_out_length_scale)?;
         ModelSettings { start_rest_ratio: self.held_out_start_rest_ratio, ..self.model }.check()?;
         crate::error::ensure_non_negative("start trim", self.start_trim)?;
+        if let Some(t) = self.compact
+            && !(t > 0.0 && t <= 1.0)
+        {
+            return Err(Error::OutOfRange {
+                what: "compaction tolerance",
+                value: t,
+                allowed: "0 < tolerance <= 1",
+            });
+        }
         Ok(CheckedEvalParams(self.clone()))
     }
 }
@@ -268,6 +283,9 @@ pub fn train_gpmds(
     let attractor = [base.offset()[0], base.offset()[1]];
     let mut model = GpMds::new(base.inner().clone(), p.model)?;
     let collected = offer_demonstrations(&mut model, demos, attractor, params)?;
+    if let Some(tolerance) = p.compact {
+        model.compact(tolerance)?;
+    }
     let selected = model.len();
     Ok(Trained { model: Scaled::new(model, p.scale, attractor.to_vec())?, collected, selected })
 }

@@ -329,6 +329,21 @@ impl GaussianProcess {
         true
     }
 
+    /// Leave-one-out means, row-major M x P: row `i` is the posterior mean at `x_i` of the GP without
+    /// sample `i`, by the identity `y_i - [K^{-1} Y]_i / [K^{-1}]_ii` (exact for canonical weights,
+    /// within their drift bound otherwise; the kernel is not cut off here). O(M^3 / 6) for the diagonal
+    /// of `K^{-1}` ([`IncrementalCholesky::inverse_diagonal`]), then O(M P).
+    pub fn loo_means(&self) -> Vec<f64> {
+        let (p, cols) = (self.output_dim, self.cols());
+        let diag = self.chol.inverse_diagonal();
+        let mut out = Vec::with_capacity(self.len() * p);
+        for (i, d) in diag.iter().enumerate() {
+            let (y, w) = (&self.targets[i * p..(i + 1) * p], &self.weights[i * cols..i * cols + p]);
+            out.extend(y.iter().zip(w).map(|(y, w)| y - w / d));
+        }
+        out
+    }
+
     /// The Cholesky factor of `K = k(X, X) + sigma_n^2 I`.
     pub fn factor(&self) -> &IncrementalCholesky {
         &self.chol

@@ -559,3 +559,26 @@ mod dense_refactor {
         }
     }
 }
+
+#[test]
+fn leave_one_out_means_are_the_means_of_the_process_without_the_sample() {
+    let mut gp = GaussianProcess::new(2, 2, params()).unwrap();
+    for k in 0..40 {
+        let t = f64::from(k) * 0.17;
+        gp.add_sample(&[t.cos() * (1.0 + 0.1 * t), t.sin()], &[t.sin(), 0.3 * t.cos()]).unwrap();
+    }
+    gp.refresh_weights();
+    let loo = gp.loo_means();
+    assert_eq!(loo.len(), 40 * 2);
+    for i in [0, 7, 23, 39] {
+        let mut without = gp.clone();
+        without.remove_sample(i).unwrap();
+        let expected = without.predict(gp.input(i)).unwrap().mean;
+        for c in 0..2 {
+            let got = loo[i * 2 + c];
+            assert!((got - expected[c]).abs() < 1e-6, "sample {i}, output {c}: {got} vs {}", expected[c]);
+        }
+        assert!((loo[i * 2] - gp.target(i)[0]).abs() > 1e-9, "not the sample's own target");
+    }
+    assert!(GaussianProcess::new(2, 2, params()).unwrap().loo_means().is_empty());
+}

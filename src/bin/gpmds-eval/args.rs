@@ -21,6 +21,8 @@ usage: gpmds-eval --lasa DIR [--shape NAME]... [--base linear|seds] [--out DIR] 
   --no-displaced    skip the displaced-start protocol
   --no-repair       no repair pass after the demonstrations (default: each sample offered once more
                     where the base reproduced its direction and the reshaped flow no longer does)
+  --compact T       after training, remove the rows the model without them predicts within T x
+                    J1_max and J2_max (0 < T <= 1; 1: the seed's criterion run backwards; default off)
   --ring K          displaced starts per demonstration start, on a circle (default 8)
   --ring-radius MM  radius of that circle, mm (default 10)
   --displaced-rk4   integrate displaced starts with RK4 at the demo step (default: adaptive Dormand-Prince)
@@ -145,6 +147,8 @@ pub struct Args {
     pub displaced_rk4: bool,
     /// Run the repair pass ([`gpmds::evaluation::EvalParams::repair`]).
     pub repair: bool,
+    /// Compaction tolerance ([`gpmds::evaluation::EvalParams::compact`]; `None`: off).
+    pub compact: Option<f64>,
 }
 
 /// What the command line asked for.
@@ -183,6 +187,7 @@ pub fn parse(args: impl IntoIterator<Item = std::ffi::OsString>) -> Result<Comma
     let mut displaced = true;
     let mut displaced_rk4 = false;
     let mut repair = true;
+    let mut compact = None;
     let (mut ring, mut ring_radius, mut grid) = (8, 10.0, 12);
     let text = |v: std::ffi::OsString, what: &str| {
         v.into_string().map_err(|v| format!("{what} is not valid UTF-8: {}", v.to_string_lossy()))
@@ -214,6 +219,13 @@ pub fn parse(args: impl IntoIterator<Item = std::ffi::OsString>) -> Result<Comma
             }
             Long("out") => out = PathBuf::from(parser.value().map_err(|e| e.to_string())?),
             Long("no-plots") => plots = false,
+            Long("compact") => {
+                let v = text(parser.value().map_err(|e| e.to_string())?, "--compact")?;
+                compact = match v.parse::<f64>() {
+                    Ok(t) if t > 0.0 && t <= 1.0 => Some(t),
+                    _ => return Err(format!("--compact expects a tolerance in (0, 1], got `{v}`")),
+                };
+            }
             Long("length-scale") => {
                 let v = text(parser.value().map_err(|e| e.to_string())?, "--length-scale")?;
                 length_scale = Some(positive(v, "--length-scale")?);
@@ -369,6 +381,7 @@ pub fn parse(args: impl IntoIterator<Item = std::ffi::OsString>) -> Result<Comma
         grid,
         displaced_rk4,
         repair,
+        compact,
     })))
 }
 
@@ -466,8 +479,15 @@ mod tests {
         assert_eq!(a.envelope, None);
         assert_eq!((a.held_out_length_scale, a.start_trim), (None, 0.0));
         assert!(a.repair, "the repair pass is on by default");
-        let Ok(Command::Run(a)) = run(&["--lasa", "x", "--no-repair"]) else { panic!("should parse") };
+        assert_eq!(a.compact, None, "compaction is off by default");
+        let Ok(Command::Run(a)) = run(&["--lasa", "x", "--no-repair", "--compact", "0.5"]) else {
+            panic!("should parse")
+        };
         assert!(!a.repair);
+        assert_eq!(a.compact, Some(0.5));
+        for bad in ["0", "1.5", "x"] {
+            assert!(run(&["--lasa", "x", "--compact", bad]).is_err(), "{bad}");
+        }
         let Ok(Command::Run(a)) = run(&["--lasa", "x", "--heldout-length-scale", "0.2", "--start-trim", "5"])
         else {
             panic!("should parse")

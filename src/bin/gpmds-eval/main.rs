@@ -89,6 +89,7 @@ fn settings(a: &args::Args) -> Result<CheckedEvalParams, String> {
         held_out_start_rest_ratio: a.held_out_start_rest_ratio.unwrap_or(defaults.held_out_start_rest_ratio),
         start_trim: a.start_trim,
         repair: a.repair,
+        compact: a.compact,
         horizon_factor: a.horizon,
         displaced,
         held_out_anchors: a.held_out_anchors,
@@ -434,11 +435,12 @@ fn settings_text(a: &args::Args, params: &CheckedEvalParams, res: &Results) -> S
     }
     let _ = writeln!(
         md,
-        "Settings: scale {} mm per unit, every {}th sample, start trim {} mm, repair pass {}, model {:?}, base {:?}.",
+        "Settings: scale {} mm per unit, every {}th sample, start trim {} mm, repair pass {}, compaction {}, model {:?}, base {:?}.",
         p.scale,
         p.subsample,
         p.start_trim,
         if p.repair { "on" } else { "off (`--no-repair`)" },
+        p.compact.map_or("off".to_owned(), |t| format!("at tolerance {t} (`--compact`)")),
         p.model,
         p.base
     );
