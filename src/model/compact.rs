@@ -150,6 +150,36 @@ mod tests {
     }
 
     #[test]
+    fn compaction_judges_three_dimensional_rotations_as_the_selection_does() {
+        let base = BaseDynamics::Linear(
+            LinearDynamics::new(vec![-1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, -1.0], vec![0.0; 3]).unwrap(),
+        );
+        let mut model = GpMds::new(base, ModelSettings::default()).unwrap();
+        // Two passes of a line whose velocity turns about it, the second 0.01 beside the first.
+        for offset in [0.0, 0.01] {
+            model.begin_stroke();
+            for k in 0..40 {
+                let s = f64::from(k) / 39.0;
+                let x = [0.5 + offset, -0.4 + 0.8 * s, 0.2];
+                let a = 1.2 * s;
+                let _ = model.offer(&x, &[0.0, 0.7 * a.sin(), 0.7 * a.cos()]).unwrap();
+            }
+        }
+        model.end_stroke();
+        let before = model.len();
+        let removed = model.compact(1.0).unwrap();
+        assert!(removed > 0 && model.len() + removed == before, "{removed} of {before}");
+        let loo = model.gp().loo_means();
+        let sel = model.settings().selection;
+        for i in 0..model.len() {
+            let (t, p) = (model.gp().target(i), &loo[4 * i..4 * i + 4]);
+            let j1 = (t[3] - p[3]).abs() / (1.0 + t[3]);
+            let j2 = crate::modulation::Modulation::Spatial.rotation_distance(t, p).unwrap();
+            assert!(sel.judge(j1, j2).accepts(), "row {i} is redundant after compaction");
+        }
+    }
+
+    #[test]
     fn without_tests_or_rows_nothing_is_removed() {
         // With both tests off only the first point enters; the rest of the (empty) model would not
         // predict it, but there is no criterion to judge by, so it stays.
