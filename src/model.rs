@@ -19,6 +19,7 @@ use crate::selection::{Decision, Reason, SelectionParams};
 
 mod compact;
 mod funnel;
+pub use compact::check_tolerance as check_compact_tolerance;
 mod params_job;
 pub use funnel::{DEFAULT_MAX_DEVIATION, FunnelParams};
 pub use params_job::GpParamsJob;
@@ -670,9 +671,15 @@ impl GpMds {
         let mut predicted = [0.0; MAX_THETA];
         self.raw_theta(x, &mut predicted[..n])?;
         self.choose_branch(x, target, &predicted[..n])?;
+        self.errors_against(target, &predicted[..n])
+    }
+
+    /// The selection's errors `(J1, J2)` of `target` against a prediction `predicted` (both theta, same
+    /// branch): `J1 = |kappa - kappa_hat| / (1 + kappa)`, `J2` the rotation distance. O(1).
+    fn errors_against(&self, target: &[f64], predicted: &[f64]) -> Result<(f64, f64)> {
+        let n = target.len();
         let j1 = (target[n - 1] - predicted[n - 1]).abs() / (1.0 + target[n - 1]);
-        let j2 = self.modulation.rotation_distance(target, &predicted[..n])?;
-        Ok((j1, j2))
+        Ok((j1, self.modulation.rotation_distance(target, predicted)?))
     }
 
     /// Offers the funnel's virtual samples beside the accepted sample `(x, xdot)` with target `sample`

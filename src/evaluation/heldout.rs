@@ -18,7 +18,7 @@
 
 use super::{
     BaseChoice, CheckedEvalParams, EvalParams, Evaluation, ReachStats, Trained, assess, dtwd, fit_base,
-    offer_demonstrations, reproduce,
+    offer_demonstrations, reproduce, train_into,
 };
 use crate::dynamics::{BaseDynamics, Dynamics};
 use crate::error::{Error, Result};
@@ -292,10 +292,7 @@ fn held_out_systems(
     settings.start_rest_ratio = p.held_out_start_rest_ratio;
     let mut model = GpMds::new(base.inner().clone(), settings)?;
     let anchors = p.held_out_anchors.insert(&mut model, &others, attractor, &params)?;
-    let collected = offer_demonstrations(&mut model, std::slice::from_ref(held), attractor, &params)?;
-    if let Some(tolerance) = p.compact {
-        model.compact(tolerance)?;
-    }
+    let collected = train_into(&mut model, std::slice::from_ref(held), attractor, &params)?;
     let selected = model.len().saturating_sub(anchors);
     let model = Scaled::new(model, p.scale, attractor.to_vec())?;
     Ok((params, base, Trained { model, collected, selected }, anchors))

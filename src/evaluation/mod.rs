@@ -189,14 +189,8 @@ impl EvalParams {
         ensure_positive("held-out length scale", self.held_out_length_scale)?;
         ModelSettings { start_rest_ratio: self.held_out_start_rest_ratio, ..self.model }.check()?;
         crate::error::ensure_non_negative("start trim", self.start_trim)?;
-        if let Some(t) = self.compact
-            && !(t > 0.0 && t <= 1.0)
-        {
-            return Err(Error::OutOfRange {
-                what: "compaction tolerance",
-                value: t,
-                allowed: "0 < tolerance <= 1",
-            });
+        if let Some(t) = self.compact {
+            crate::model::check_compact_tolerance(t)?;
         }
         Ok(CheckedEvalParams(self.clone()))
     }
@@ -282,12 +276,24 @@ pub fn train_gpmds(
     let p = params.get();
     let attractor = [base.offset()[0], base.offset()[1]];
     let mut model = GpMds::new(base.inner().clone(), p.model)?;
-    let collected = offer_demonstrations(&mut model, demos, attractor, params)?;
-    if let Some(tolerance) = p.compact {
-        model.compact(tolerance)?;
-    }
+    let collected = train_into(&mut model, demos, attractor, params)?;
     let selected = model.len();
     Ok(Trained { model: Scaled::new(model, p.scale, attractor.to_vec())?, collected, selected })
+}
+
+/// [`offer_demonstrations`], then the compaction of [`EvalParams::compact`] if asked for: what both
+/// protocols train with. Returns the number offered. Cost: theirs.
+pub(crate) fn train_into(
+    model: &mut GpMds,
+    demos: &[Demonstration2],
+    attractor: [f64; 2],
+    params: &CheckedEvalParams,
+) -> Result<usize> {
+    let collected = offer_demonstrations(model, demos, attractor, params)?;
+    if let Some(tolerance) = params.get().compact {
+        model.compact(tolerance)?;
+    }
+    Ok(collected)
 }
 
 /// The offering part of [`train_gpmds`] on an existing model: one stroke per demonstration (with its

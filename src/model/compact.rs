@@ -11,10 +11,18 @@
 //! (EVALUATION.md, "Compaction").
 
 use super::GpMds;
-use crate::error::Result;
+use crate::error::{Error, Result};
 
 /// Rounds of [`GpMds::compact`] at most (each removes at least one row, so this only bounds the work).
 const MAX_ROUNDS: usize = 64;
+
+/// Errors unless `tolerance` is a valid [`GpMds::compact`] tolerance, in `(0, 1]`. O(1).
+pub fn check_tolerance(tolerance: f64) -> Result<f64> {
+    if tolerance > 0.0 && tolerance <= 1.0 {
+        return Ok(tolerance);
+    }
+    Err(Error::OutOfRange { what: "compaction tolerance", value: tolerance, allowed: "0 < tolerance <= 1" })
+}
 
 impl GpMds {
     /// Removes the rows that the model without them predicts well (module docs); returns how many.
@@ -30,28 +38,20 @@ impl GpMds {
     /// nothing changes. Cost per round O(M^3 / 6) for the leave-one-out means plus O(M^2 (P + 1)) per
     /// removed row.
     pub fn compact(&mut self, tolerance: f64) -> Result<usize> {
-        if !(tolerance > 0.0 && tolerance <= 1.0) {
-            return Err(crate::Error::OutOfRange {
-                what: "compaction tolerance",
-                value: tolerance,
-                allowed: "0 < tolerance <= 1",
-            });
-        }
+        check_tolerance(tolerance)?;
         let selection = self.settings.selection;
         if selection.j1_max.is_none() && selection.j2_max.is_none() {
             return Ok(0);
         }
         let n = self.modulation.theta_len();
+        let score = |e: f64, max: Option<f64>| max.map_or(0.0, |m| e / m.max(f64::MIN_POSITIVE));
         let separation2 = self.settings.gp.length_scale.powi(2);
         let mut removed = 0;
         for _ in 0..MAX_ROUNDS {
             let loo = self.gp.loo_means();
             let mut candidates = Vec::new();
             for i in 0..self.gp.len() {
-                let (target, predicted) = (self.gp.target(i), &loo[i * n..(i + 1) * n]);
-                let j1 = (target[n - 1] - predicted[n - 1]).abs() / (1.0 + target[n - 1]);
-                let j2 = self.modulation.rotation_distance(target, predicted)?;
-                let score = |e: f64, max: Option<f64>| max.map_or(0.0, |m| e / m.max(f64::MIN_POSITIVE));
+                let (j1, j2) = self.errors_against(self.gp.target(i), &loo[i * n..(i + 1) * n])?;
                 let s = score(j1, selection.j1_max).max(score(j2, selection.j2_max));
                 if !selection.judge(j1, j2).accepts() && s < tolerance {
                     candidates.push((s, i));

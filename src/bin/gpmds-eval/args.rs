@@ -195,6 +195,10 @@ pub fn parse(args: impl IntoIterator<Item = std::ffi::OsString>) -> Result<Comma
     let count = |v: String, what: &str| {
         v.parse::<usize>().map_err(|_| format!("{what} expects a whole number >= 0, got `{v}`"))
     };
+    let unit = |v: String, what: &str| match v.parse::<f64>() {
+        Ok(r) if (0.0..=1.0).contains(&r) => Ok(r),
+        _ => Err(format!("{what} expects a number in [0, 1], got `{v}`")),
+    };
     let positive = |v: String, what: &str| match v.parse::<f64>() {
         Ok(x) if x > 0.0 && x.is_finite() => Ok(x),
         _ => Err(format!("{what} expects a positive number, got `{v}`")),
@@ -255,17 +259,13 @@ pub fn parse(args: impl IntoIterator<Item = std::ffi::OsString>) -> Result<Comma
                     _ => return Err(format!("--stroke-rest-ratio expects a number in [0, 1), got `{v}`")),
                 };
             }
-            Long(flag @ ("start-rest-ratio" | "heldout-start-rest-ratio")) => {
-                let flag = flag.to_owned();
-                let v = text(parser.value().map_err(|e| e.to_string())?, &flag)?;
-                let r = match v.parse::<f64>() {
-                    Ok(r) if (0.0..=1.0).contains(&r) => r,
-                    _ => return Err(format!("--{flag} expects a number in [0, 1], got `{v}`")),
-                };
-                match flag.as_str() {
-                    "start-rest-ratio" => start_rest_ratio = Some(r),
-                    _ => held_out_start_rest_ratio = Some(r),
-                }
+            Long("start-rest-ratio") => {
+                let v = text(parser.value().map_err(|e| e.to_string())?, "--start-rest-ratio")?;
+                start_rest_ratio = Some(unit(v, "--start-rest-ratio")?);
+            }
+            Long("heldout-start-rest-ratio") => {
+                let v = text(parser.value().map_err(|e| e.to_string())?, "--heldout-start-rest-ratio")?;
+                held_out_start_rest_ratio = Some(unit(v, "--heldout-start-rest-ratio")?);
             }
             Long("branch") => {
                 use gpmds::model::AngleBranch;
